@@ -1,0 +1,34 @@
+# The course's two commands: `make lab` (the course in JupyterLab, on the
+# simulated Teachmover) and `make test` (the whole test suite, as CI runs it).
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: lab test lint bench clean
+
+# The venv is (re)installed when pyproject.toml changes; otherwise reused.
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+lab: $(STAMP)
+	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.ip=127.0.0.1
+
+lint: $(STAMP)
+	$(BIN)/ruff check tmlib tests benchmarks examples
+	$(BIN)/ruff format --check tmlib tests benchmarks examples
+
+test: lint
+	$(BIN)/python -m pytest tmlib tests
+	@if ls notebooks/*.ipynb >/dev/null 2>&1; then \
+	  $(BIN)/python -m pytest -p no:doctest --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
+	fi
+
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

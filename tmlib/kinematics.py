@@ -1,0 +1,380 @@
+"""Geometric forward and inverse kinematics of the Teachmover (thesis Chapter 4).
+
+Two levels:
+
+* ``forward`` / ``inverse`` work in the geometric model's own units: joint
+  vectors ``[theta1, theta2, theta3, P, R, G]`` (see ``tmlib.joints``) and poses
+  ``[x, y, z, P, R, G]``, lengths in inches and angles in radians, roll
+  relative to the arm.
+* ``cart_cmd`` / ``cart_disp`` are the thesis' robot-level functions: poses in
+  inches and degrees, ``[x, y, z, pitch, roll, grip]``, and integer motor
+  half-steps from Home. They check the workspace and every joint range and
+  raise ``Unreachable`` rather than clip.
+
+Everything is vectorised: pass an (N, 6) array and get an (N, 6) array back,
+computed with whole-array numpy operations (no loop over points).
+
+The shoulder-elbow-wrist triangle has two solutions, elbow up (theta2 = alpha +
+beta, the thesis' Eqns 20-21) and elbow down. The robot functions use elbow up:
+the Teachmover's elbow cannot bend backwards past straight, so elbow down is
+never within its ranges; ``inverse(..., elbow="down")`` is there for teaching.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import arm, joints
+
+__all__ = [
+    "Unreachable",
+    "hand_length",
+    "forward",
+    "inverse",
+    "joint_positions",
+    "cart_cmd",
+    "cart_disp",
+    "named_pose_steps",
+    "ROLL_FRAMES",
+]
+
+ROLL_FRAMES = ("arm", "cartesian")  #: Eqn 10: R1 = 0 for "arm", 1 for "cartesian"
+_ANGLE_EPS = 1e-9  # radians of slack at a range's end, for rounding only
+
+
+class Unreachable(ValueError):
+    """A pose the Teachmover cannot take: out of reach, inside its body or the
+    table, past a joint range, or not a finite number. Nothing was sent."""
+
+
+# --- Eqn 22 ------------------------------------------------------------------------
+
+
+def hand_length(grip):
+    """Hand length LL (inches) for a finger opening G (inches), Eqn 22.
+
+    LL = L1 + sqrt(L2**2 + (G - G0)**2 / 5), with Table 4-4's constants.
+
+    >>> round(float(hand_length(1.52)), 3)   # fingers about parallel: Table 4-2's LL
+    3.797
+    >>> hand_length(np.array([0.0, 3.0])).round(3)
+    array([3.928, 3.921])
+    """
+    g = np.asarray(grip, dtype=float)
+    return arm.L1 + np.sqrt(arm.L2**2 + (g - arm.G0) ** 2 / arm.HAND_LENGTH_DIVISOR)
+
+
+def _hand_lengths(grip, fixed):
+    return hand_length(grip) if fixed is None else fixed
+
+
+# --- Eqns 6-9 ----------------------------------------------------------------------
+
+
+def forward(q, hand_length=None) -> np.ndarray:
+    """Joint angles -> pose, Eqns 6-9 (radians, inches, roll relative to the arm).
+
+    ``hand_length`` fixes LL; by default it follows the opening (Eqn 22).
+
+    >>> forward([0.0, 0.0, 0.0, 0.0, 0.0, 1.52]).round(3)   # Home, fingers parallel
+    array([17.797,  0.   ,  7.68 ,  0.   ,  0.   ,  1.52 ])
+    >>> forward([0.3, 0.46, -1.75, -np.pi / 2, 0.0, 0.0], hand_length=3.8).round(2)
+    array([ 4.8 ,  1.48,  0.1 , -1.57,  0.  ,  0.  ])
+    """
+    q = np.asarray(q, dtype=float)
+    t1, t2, t3, p, r, g = np.moveaxis(q, -1, 0)
+    ll = _hand_lengths(g, hand_length)
+    rr = arm.L * np.cos(t2) + arm.L * np.cos(t3) + ll * np.cos(p)  # Eqn 7
+    z = arm.H + arm.L * np.sin(t2) + arm.L * np.sin(t3) + ll * np.sin(p)  # Eqn 6
+    return np.stack([rr * np.cos(t1), rr * np.sin(t1), z, p, r, g], axis=-1)  # Eqns 8-9
+
+
+def joint_positions(q, hand_length=None) -> np.ndarray:
+    """Points of the arm for drawing it: base, shoulder, elbow, wrist, finger centre.
+
+    Returns shape (..., 5, 3), inches.
+
+    >>> joint_positions([0, 0, 0, 0, 0, 1.52]).round(2)[:, 0]
+    array([ 0. ,  0. ,  7. , 14. , 17.8])
+    """
+    q = np.asarray(q, dtype=float)
+    t1, t2, t3, p, _, g = np.moveaxis(q, -1, 0)
+    ll = _hand_lengths(g, hand_length)
+    r_elbow = arm.L * np.cos(t2)
+    z_elbow = arm.H + arm.L * np.sin(t2)
+    r_wrist = r_elbow + arm.L * np.cos(t3)
+    z_wrist = z_elbow + arm.L * np.sin(t3)
+    r_end = r_wrist + ll * np.cos(p)
+    z_end = z_wrist + ll * np.sin(p)
+    zero = np.zeros_like(t1)
+    r = np.stack([zero, zero, r_elbow, r_wrist, r_end], axis=-1)
+    z = np.stack([zero, zero + arm.H, z_elbow, z_wrist, z_end], axis=-1)
+    c, s = np.cos(t1)[..., None], np.sin(t1)[..., None]
+    return np.stack([r * c, r * s, z], axis=-1)
+
+
+# --- Eqns 11-21 --------------------------------------------------------------------
+
+
+def _solve(x, y, z, p, g, elbow, fixed_ll):
+    """The triangle solution on separate arrays, and what the checks need."""
+    ll = _hand_lengths(g, fixed_ll)
+    rr = np.sqrt(x * x + y * y)  # Eqn 11
+    t1 = np.arctan2(y, x)  # Eqn 12
+    r0 = rr - ll * np.cos(p)  # Eqn 15: the wrist, measured from the base axis ...
+    zw = z - ll * np.sin(p)  # Eqn 16
+    z0 = zw - arm.H  # ... and from the shoulder
+    half = 0.5 * np.sqrt(r0 * r0 + z0 * z0)  # Eqn 17: b
+    beta = np.arctan2(z0, r0)  # Eqn 18
+    alpha = np.arccos(np.minimum(half * (1 / arm.L), 1.0))  # Eqn 19 (reach checked apart)
+    if elbow == "up":
+        t2, t3 = beta + alpha, beta - alpha  # Eqns 20-21, theta3 above the horizontal
+    elif elbow == "down":
+        t2, t3 = beta - alpha, beta + alpha
+    else:
+        raise ValueError(f"elbow must be 'up' or 'down', not {elbow!r}")
+    return (t1, t2, t3), {"rr": rr, "r0": r0, "zw": zw, "half": half}
+
+
+def _columns(a):
+    """The six fields of an (..., 6) array as contiguous 1-D arrays."""
+    return np.ascontiguousarray(a.reshape(-1, 6).T)
+
+
+def inverse(pose, elbow="up", hand_length=None) -> np.ndarray:
+    """Pose -> joint angles, Eqns 11-21 (radians, inches, roll relative to the arm).
+
+    Raises ``Unreachable`` for a non-finite pose or one beyond the arm's reach;
+    joint ranges are checked by ``cart_cmd``, not here, so both elbow branches
+    can be looked at.
+
+    >>> inverse([5.0, 1.0, 2.0, -np.pi / 2, 0.0, 0.0]).round(4)
+    array([ 0.1974,  0.8445, -1.5064, -1.5708,  0.    ,  0.    ])
+    >>> inverse([5.0, 1.0, 2.0, -np.pi / 2, 0.0, 0.0], elbow="down").round(4)
+    array([ 0.1974, -1.5064,  0.8445, -1.5708,  0.    ,  0.    ])
+    """
+    pose = _as_poses(pose)
+    _check_finite(pose, pose, "pose")
+    x, y, z, p, r, g = _columns(pose)
+    angles, parts = _solve(x, y, z, p, g, elbow, hand_length)
+    _raise_first(_reach_problems(parts), pose, _format_si)
+    return np.stack([*angles, p, r, g], axis=-1).reshape(pose.shape)
+
+
+# --- checks ------------------------------------------------------------------------
+
+
+def _as_poses(values):
+    a = np.asarray(values, dtype=float)
+    if a.shape[-1:] != (6,) or a.ndim > 2:
+        raise ValueError(
+            f"a pose is 6 numbers [x, y, z, pitch, roll, grip] (or an (N, 6) array), "
+            f"got shape {np.shape(values)}"
+        )
+    return a
+
+
+def _first(mask):
+    """Index of the first True in a boolean array of any shape, or None."""
+    if not mask.any():
+        return None
+    return int(np.flatnonzero(mask)[0])
+
+
+def _row(shown, i, offset=0):
+    """(label, the row as given) for row ``i`` of a block starting at ``offset``."""
+    flat = shown.reshape(-1, 6)
+    where = f"row {i + offset}: " if shown.ndim == 2 else ""
+    return where, flat[i + offset]
+
+
+def _format_deg(v):
+    return "[" + ", ".join(f"{c:g}" for c in np.round(v, 4)) + "]"
+
+
+def _format_si(v):
+    v = np.array(v, dtype=float)
+    v[3:5] = np.degrees(v[3:5])
+    return _format_deg(v)
+
+
+def _check_finite(values, shown, what):
+    if np.isfinite(values).all():  # the common case, without a per-row pass
+        return
+    where, row = _row(shown, _first(~np.isfinite(values).all(axis=-1)))
+    raise Unreachable(f"{where}{what} {_format_deg(row)} is not a finite number")
+
+
+def _reach_problems(parts):
+    """[(mask, why)]: where the wrist is beyond 2L; ``why(i)`` explains row i."""
+    far = parts["half"] > arm.L + 0.5 * arm.REACH_TOLERANCE
+    return [
+        (
+            far,
+            lambda i: (
+                f"is out of reach: its wrist would be {2 * parts['half'][i]:.3f} in "
+                f"from the shoulder, and the arm reaches {2 * arm.L:g} in (2L)"
+            ),
+        )
+    ]
+
+
+def _workspace_problems(z, parts):
+    """The table and the body: the finger centre and the wrist stay out of both."""
+    zw, rr, r0, rb = parts["zw"], parts["rr"], parts["r0"], arm.BODY_RADIUS
+    below = (z < -arm.TABLE_TOLERANCE) | (zw < -arm.TABLE_TOLERANCE)
+    body = ((rr < rb) & (z < arm.H)) | ((np.abs(r0) < rb) & (zw < arm.H))
+    return [
+        (
+            below,
+            lambda i: (
+                f"puts the hand in the table: its lowest point would be at "
+                f"z = {min(z[i], zw[i]):.3f} in, and the table top is z = 0"
+            ),
+        ),
+        (
+            body,
+            lambda i: (
+                f"runs the hand into the body: it would be "
+                f"{min(rr[i], abs(r0[i])):.3f} in from the base axis, and below the "
+                f"shoulder the body reaches out to {rb:g} in"
+            ),
+        ),
+    ]
+
+
+def _limit_problems(t1, t2, t3, p, r, g):
+    values = {
+        "base": t1,
+        "shoulder": t2,
+        "elbow": t3,
+        "elbow bend": t3 - t2,
+        "pitch": p - t3,
+        "roll": r,
+        "grip": g,
+    }
+    problems = []
+    for name, value in values.items():
+        lo, hi, what = arm.JOINT_LIMITS[name]
+        if name == "grip":
+            unit, scale = "in", 1.0
+        else:
+            unit, scale = "deg", 180 / np.pi
+        problems.append(
+            (
+                (value < lo - _ANGLE_EPS) | (value > hi + _ANGLE_EPS),
+                lambda i, name=name, value=value, lo=lo, hi=hi, what=what, unit=unit, k=scale: (
+                    f"needs the {name} at {value[i] * k:.1f} {unit}, past its range of "
+                    f"{lo * k:g} to {hi * k:g} {unit} ({what})"
+                ),
+            )
+        )
+    return problems
+
+
+def _raise_first(problems, shown, fmt=None, offset=0):
+    """Raise ``Unreachable`` for the first row with any problem, naming its first."""
+    bad = problems[0][0].copy()
+    for mask, _ in problems[1:]:
+        bad |= mask
+    i = _first(bad)
+    if i is None:
+        return
+    why = next(why for mask, why in problems if mask[i])
+    where, row = _row(shown, i, offset)
+    raise Unreachable(f"{where}pose {(fmt or _format_deg)(row)} {why(i)}")
+
+
+# --- the thesis' robot functions -----------------------------------------------------
+
+
+def _roll_r1(roll_frame):
+    if roll_frame not in ROLL_FRAMES:
+        raise ValueError(f"roll_frame must be one of {ROLL_FRAMES}, not {roll_frame!r}")
+    return 1.0 if roll_frame == "cartesian" else 0.0
+
+
+def cart_cmd(pos, roll_frame="arm", *, elbow="up", hand_length=None) -> np.ndarray:
+    """Cartesian pose -> motor half-steps from Home, as the thesis' ``cart_cmd``.
+
+    ``pos`` is ``[x, y, z, pitch, roll, grip]`` in inches and degrees, or an
+    (N, 6) array of them; the result is integer ``[base, shoulder, elbow,
+    right wrist, left wrist, grip]`` half-steps, rounded to the nearest step.
+    ``roll_frame`` says what roll is measured from: the arm (R1 = 0 in Eqn 10)
+    or the Cartesian x axis (R1 = 1). Raises ``Unreachable`` (naming the point,
+    and for an array its first offending row) for a pose out of reach, inside
+    the body or the table, past a joint range, or not finite.
+
+    >>> cart_cmd([5, 0, 0, -90, 0, 0])   # Cal Pt
+    array([   0, -522, 1159,  384,  384, 1159])
+    >>> cart_cmd([[5, 1.5, 0, -90, 0, 0], [5, 2, 0, -90, 0, 0]], "cartesian")
+    array([[ 328, -530, 1136,  455,  313, 1136],
+           [ 428, -534, 1119,  477,  291, 1119]])
+    """
+    shown = _as_poses(pos)
+    _check_finite(shown, shown, "pose")
+    r1 = _roll_r1(roll_frame)
+    flat = shown.reshape(-1, 6)
+    steps = np.empty(flat.shape, dtype=np.int64)
+    # Blocks small enough to stay in cache: numpy would otherwise map fresh
+    # pages for every temporary of a large array, which costs more than the math.
+    for start in range(0, len(flat), _BLOCK):
+        block = slice(start, start + _BLOCK)
+        steps[block] = _cart_cmd_block(flat[block], r1, elbow, hand_length, shown, start)
+    return steps.reshape(shown.shape)
+
+
+_BLOCK = 4096
+
+
+def _cart_cmd_block(rows, r1, elbow, hand_length, shown, offset):
+    x, y, z, pitch, roll, g = np.ascontiguousarray(rows.T)
+    p = np.radians(pitch)
+    (t1, t2, t3), parts = _solve(x, y, z, p, g, elbow, hand_length)
+    r = np.radians(roll)
+    if r1:
+        r -= t1  # Eqn 10: arm roll = Cartesian roll - theta1
+    q = (t1, t2, t3, p, r, g)
+    problems = _reach_problems(parts) + _workspace_problems(z, parts) + _limit_problems(*q)
+    _raise_first(problems, shown, offset=offset)
+    steps = np.empty((len(x), 6), dtype=np.int64)
+    for k, column in enumerate(joints.angle_columns_to_steps(*q)):
+        np.rint(column, out=steps[:, k], casting="unsafe")
+    return steps
+
+
+def cart_disp(steps, roll_frame="arm", *, hand_length=None) -> np.ndarray:
+    """Motor half-steps from Home -> Cartesian pose, as the thesis' ``cart_disp``.
+
+    The inverse of ``cart_cmd``: ``[x, y, z, pitch, roll, grip]`` in inches and
+    degrees, for a register vector or an (N, 6) array of them. It reports where
+    the registers say the arm is, so it checks nothing but the shape.
+
+    >>> cart_disp([0, -522, 1159, 384, 384, 1159]).round(2) + 0   # Cal Pt
+    array([  5.,   0.,   0., -90.,   0.,   0.])
+    >>> cart_disp([0, 0, 0, 0, 0, 0]).round(3)   # Home, hand closed
+    array([17.928,  0.   ,  7.68 ,  0.   ,  0.   ,  0.   ])
+    """
+    q = joints.steps_to_angles(steps)
+    if _roll_r1(roll_frame):
+        q[..., 4] += q[..., 0]  # Eqn 10
+    pose = forward(q, hand_length=hand_length)
+    pose[..., 3:5] = np.degrees(pose[..., 3:5])
+    return pose + 0.0  # no negative zeros in what students print
+
+
+def named_pose_steps(name: str, **kwargs) -> np.ndarray:
+    """Registers (half-steps from Home) of a named pose of Figure 6-16.
+
+    >>> named_pose_steps("Home")
+    array([0, 0, 0, 0, 0, 0])
+    >>> named_pose_steps("Cal Pt--")
+    array([    0, -1191,  1176,   384,   384,  1176])
+    """
+    if name == "Home":
+        return np.zeros(6, dtype=np.int64)
+    try:
+        pose = arm.CARTESIAN_POSES[name]
+    except KeyError:
+        raise ValueError(f"unknown pose {name!r}: the named poses are {arm.POSE_NAMES}") from None
+    return cart_cmd(pose, **kwargs)
