@@ -121,6 +121,11 @@ def _solve(x, y, z, p, g, elbow, fixed_ll):
     ll = _hand_lengths(g, fixed_ll)
     rr = np.sqrt(x * x + y * y)  # Eqn 11
     t1 = np.arctan2(y, x)  # Eqn 12
+    # The base turns only +-90 deg: a point behind it is reached over the top,
+    # with the base turned half a turn and the radius RR counted negative.
+    behind = np.abs(t1) > 0.5 * np.pi
+    t1 = np.where(behind, t1 - np.copysign(np.pi, t1), t1)
+    rr = np.where(behind, -rr, rr)
     r0 = rr - ll * np.cos(p)  # Eqn 15: the wrist, measured from the base axis ...
     zw = z - ll * np.sin(p)  # Eqn 16
     z0 = zw - arm.H  # ... and from the shoulder
@@ -223,7 +228,7 @@ def _workspace_problems(z, parts):
     """The table and the body: the finger centre and the wrist stay out of both."""
     zw, rr, r0, rb = parts["zw"], parts["rr"], parts["r0"], arm.BODY_RADIUS
     below = (z < -arm.TABLE_TOLERANCE) | (zw < -arm.TABLE_TOLERANCE)
-    body = ((rr < rb) & (z < arm.H)) | ((np.abs(r0) < rb) & (zw < arm.H))
+    body = ((np.abs(rr) < rb) & (z < arm.H)) | ((np.abs(r0) < rb) & (zw < arm.H))
     return [
         (
             below,
@@ -236,7 +241,7 @@ def _workspace_problems(z, parts):
             body,
             lambda i: (
                 f"runs the hand into the body: it would be "
-                f"{min(rr[i], abs(r0[i])):.3f} in from the base axis, and below the "
+                f"{min(abs(rr[i]), abs(r0[i])):.3f} in from the base axis, and below the "
                 f"shoulder the body reaches out to {rb:g} in"
             ),
         ),
@@ -247,8 +252,8 @@ def _limit_problems(t1, t2, t3, p, r, g):
     values = {
         "base": t1,
         "shoulder": t2,
-        "elbow": t3,
         "elbow bend": t3 - t2,
+        "elbow": t3,
         "pitch": p - t3,
         "roll": r,
         "grip": g,

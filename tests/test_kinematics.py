@@ -1,0 +1,371 @@
+"""The Teachmover model: Tables 4-1/4-2/4-4, Eqns 1-22, cart_cmd and cart_disp."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from tmlib import Unreachable, arm, cart_cmd, cart_disp, joints, kinematics
+
+DEG = math.pi / 180
+
+
+# --- Table 4-1 ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "motor, per_degree",
+    [("base", 19.64), ("shoulder", 19.64), ("elbow", 11.55), ("right wrist", 4.27)],
+)
+def test_steps_per_revolution_give_the_per_degree_column_of_table_4_1(motor, per_degree):
+    assert arm.STEPS_PER_REV[motor] / 360 == pytest.approx(per_degree, abs=0.005)
+
+
+def test_the_per_radian_column_of_table_4_1_is_rounded_and_wrong_for_the_wrist():
+    # Base, shoulder and elbow agree with their per-revolution figures to rounding...
+    for motor, per_radian in [("base", 1125), ("shoulder", 1125), ("elbow", 661.2)]:
+        assert arm.STEPS_PER_RAD[motor] == pytest.approx(per_radian, abs=0.6)
+    # ...but the wrist's 241 is 4.21 per degree, not the 4.27 of the same row: 1536
+    # per revolution (and the thesis' own Table A-2) say 244.5 per radian.
+    assert arm.STEPS_PER_RAD["right wrist"] == pytest.approx(244.46, abs=0.01)
+    assert arm.STEPS_PER_RAD["left wrist"] == arm.STEPS_PER_RAD["right wrist"]
+
+
+def test_hand_length_is_table_4_2_at_parallel_fingers_and_grows_as_it_closes():
+    # Eqn 22 with Table 4-4: LL is 3.80 in with the fingers ~1.5 in apart (Table 4-2).
+    assert kinematics.hand_length(arm.G0) == pytest.approx(arm.LL, abs=0.005)
+    g = np.linspace(0, 3, 31)
+    ll = kinematics.hand_length(g)
+    assert ll.argmin() == np.abs(g - arm.G0).argmin()
+    assert ll.max() - ll.min() < 0.2  # "the variation is small" (Figure 4-13)
+
+
+# --- Eqns 1-5 and the hand coupling ------------------------------------------------
+
+angles = st.tuples(
+    st.floats(-1.5, 1.5),
+    st.floats(-0.6, 2.5),
+    st.floats(-2.6, 0.0),
+    st.floats(-3.0, 1.5),
+    st.floats(-6.0, 6.0),
+    st.floats(0.0, 3.0),
+)
+
+
+@settings(max_examples=500, deadline=None)
+@given(angles)
+def test_angles_and_steps_round_trip(q):
+    back = joints.steps_to_angles(joints.angles_to_steps(q))
+    np.testing.assert_allclose(back, q, atol=1e-12)
+
+
+def test_eqns_4_and_5_pitch_and_roll_from_the_wrist_motors():
+    # P = -0.5 (theta5 + theta4), R = 0.5 (theta5 - theta4), each theta in wrist-motor steps.
+    k = arm.STEPS_PER_RAD["right wrist"]
+    j4, j5 = 455.0, 312.0
+    q = joints.steps_to_angles([0, 0, 0, j4, j5, 0])
+    assert q[3] == pytest.approx(-0.5 * (j5 + j4) / k)
+    assert q[4] == pytest.approx(0.5 * (j5 - j4) / k)
+
+
+def test_the_hand_motor_follows_the_elbow_motor():
+    # Moving only the elbow motor changes the opening; moving both alike keeps it.
+    g0 = joints.steps_to_angles([0, 0, 100, 0, 0, 100 + 371])[5]
+    assert g0 == pytest.approx(1.0)
+    assert joints.steps_to_angles([0, 0, 400, 0, 0, 100 + 371])[5] == pytest.approx(1.0 - 300 / 371)
+    assert joints.steps_to_angles([0, 0, 400, 0, 0, 400 + 371])[5] == pytest.approx(1.0)
+
+
+def test_the_shoulder_motor_alone_keeps_the_forearm_angle():
+    # The cables make the elbow motor set the forearm's absolute angle (Eqn 3).
+    a = joints.steps_to_angles([0, -300, 800, 0, 0, 800])
+    b = joints.steps_to_angles([0, -900, 800, 0, 0, 800])
+    assert a[2] == b[2] and a[1] != b[1]
+
+
+# --- named poses ---------------------------------------------------------------------
+
+
+def test_home_is_every_register_zero_and_the_arm_stretched_out():
+    assert kinematics.named_pose_steps("Home").tolist() == [0] * 6
+    x, y, z, pitch, roll, grip = cart_disp([0] * 6)
+    assert x == pytest.approx(2 * arm.L + kinematics.hand_length(0.0))
+    assert (y, z, pitch, roll, grip) == (0, arm.H, 0, 0, 0)
+
+
+def test_home_is_accepted_although_its_wrist_is_exactly_at_full_reach():
+    home = cart_disp([0] * 6)
+    assert cart_cmd(home).tolist() == [0] * 6
+
+
+@pytest.mark.parametrize("name", ["Cal Pt", "Cal Pt--"])
+def test_cartesian_named_poses_are_valid_and_round_trip(name):
+    steps = kinematics.named_pose_steps(name)
+    pose = cart_disp(steps)
+    np.testing.assert_allclose(pose[:3], arm.CARTESIAN_POSES[name][:3], atol=arm.RESOLUTION)
+    np.testing.assert_allclose(pose[3:5], arm.CARTESIAN_POSES[name][3:5], atol=0.3)
+
+
+def test_unknown_pose_name_lists_the_named_poses():
+    with pytest.raises(ValueError, match="Cal Pt--"):
+        kinematics.named_pose_steps("Park")
+
+
+# --- Eqns 6-21: FK and IK are inverses ---------------------------------------------
+
+
+def _joint_vector_in_range(draw_fractions):
+    """A joint vector inside every range in arm.JOINT_LIMITS, from six fractions."""
+    f1, f2, f3, f4, f5, f6 = draw_fractions
+    lim = arm.JOINT_LIMITS
+    t1 = np.interp(f1, [0, 1], lim["base"][:2])
+    t2 = np.interp(f2, [0, 1], lim["shoulder"][:2])
+    lo3 = max(lim["elbow"][0], t2 + lim["elbow bend"][0])
+    hi3 = min(lim["elbow"][1], t2 + lim["elbow bend"][1])
+    t3 = np.interp(f3, [0, 1], [lo3, hi3])
+    p = t3 + np.interp(f4, [0, 1], lim["pitch"][:2])
+    r = np.interp(f5, [0, 1], lim["roll"][:2])
+    g = np.interp(f6, [0, 1], lim["grip"][:2])
+    return np.array([t1, t2, t3, p, r, g])
+
+
+fractions = st.tuples(*[st.floats(0.001, 0.999)] * 6)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(fractions)
+def test_ik_of_fk_returns_the_joint_angles_within_their_ranges(f):
+    q = _joint_vector_in_range(f)
+    pose = kinematics.forward(q)
+    pose_deg = np.concatenate([pose[:3], np.degrees(pose[3:5]), pose[5:]])
+    try:
+        steps = cart_cmd(pose_deg)
+    except Unreachable as e:
+        # In range but in the table or the body: the only reasons left.
+        assert "table" in str(e) or "body" in str(e), str(e)
+        return
+    back = kinematics.inverse(pose)
+    np.testing.assert_allclose(back, q, atol=1e-7)
+    np.testing.assert_array_equal(steps, np.rint(joints.angles_to_steps(q)))
+
+
+@settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(
+    st.floats(-6, 18),
+    st.floats(-12, 12),
+    st.floats(-0.1, 16),
+    st.floats(-180, 90),
+    st.floats(-360, 360),
+    st.floats(0, 3),
+)
+def test_fk_of_ik_is_the_identity_wherever_cart_cmd_accepts_the_pose(x, y, z, p, r, g):
+    pose = [x, y, z, p, r, g]
+    try:
+        steps = cart_cmd(pose)
+    except Unreachable:
+        assume(False)
+    rad = np.array([x, y, z, p * DEG, r * DEG, g])
+    np.testing.assert_allclose(kinematics.forward(kinematics.inverse(rad)), rad, atol=1e-9)
+    # Through the integer registers it comes back within half a step of every
+    # motor: at most ~0.018 in at full stretch (elbow 0.005, wrist pitch 0.008, ...).
+    back = cart_disp(steps)
+    assert np.linalg.norm(back[:3] - pose[:3]) < 0.02
+    # The opening is a difference of two rounded registers (K6 - K3): one step.
+    assert abs(back[5] - g) <= 1 / arm.GRIP_STEPS_PER_INCH + 1e-9
+
+
+def test_both_elbow_branches_reach_the_same_point():
+    pose = np.array([9.0, 2.0, 1.0, -80 * DEG, 0.2, 0.5])
+    up = kinematics.inverse(pose, elbow="up")
+    down = kinematics.inverse(pose, elbow="down")
+    assert up[2] - up[1] < 0 < down[2] - down[1]  # the bend has opposite signs
+    for q in (up, down):
+        np.testing.assert_allclose(kinematics.forward(q), pose, atol=1e-12)
+
+
+def test_elbow_down_is_past_the_elbow_bend_range():
+    with pytest.raises(Unreachable, match="elbow bend at 115.0 deg, past its range of -180 to 0"):
+        cart_cmd([8, 0, 14, 0, 0, 0], elbow="down")
+    cart_cmd([8, 0, 14, 0, 0, 0], elbow="up")  # the same point, elbow up
+
+
+def test_a_point_behind_the_base_is_reached_over_the_top():
+    # The base turns only +-90 deg: for x < 0 it stays near 0 and the hand
+    # reaches back past the base axis (pitch below -90 deg points it backwards).
+    pose = [-1.7, 0.3, 5, -150, 0, 0]
+    steps = cart_cmd(pose)
+    q = joints.steps_to_angles(steps)
+    assert abs(q[0]) < 0.2
+    assert kinematics.joint_positions(q)[3, 0] > 0 > kinematics.joint_positions(q)[4, 0]
+    np.testing.assert_allclose(cart_disp(steps)[:3], pose[:3], atol=arm.RESOLUTION)
+
+
+def test_roll_frames_eqn_10():
+    # With R1 = 1 the roll is measured from the x axis: arm roll = roll - theta1.
+    pose = [6, 3, 1, -90, 10, 0]
+    theta1 = math.degrees(math.atan2(3, 6))
+    cart = cart_cmd(pose, roll_frame="cartesian")
+    armf = cart_cmd([6, 3, 1, -90, 10 - theta1, 0], roll_frame="arm")
+    np.testing.assert_array_equal(cart, armf)
+    np.testing.assert_allclose(cart_disp(cart, roll_frame="cartesian")[4], 10, atol=0.3)
+    with pytest.raises(ValueError, match="roll_frame"):
+        cart_cmd(pose, roll_frame="world")
+
+
+def test_a_whole_array_in_one_call_equals_row_by_row():
+    rng = np.random.default_rng(7)
+    n = 10_000  # more than one block of the vectorised solver
+    poses = np.column_stack(
+        [
+            rng.uniform(4, 12, n),
+            rng.uniform(-4, 4, n),
+            rng.uniform(0, 3, n),
+            np.full(n, -90.0),
+            rng.uniform(-30, 30, n),
+            rng.uniform(0, 1, n),
+        ]
+    )
+    steps = cart_cmd(poses)
+    assert steps.shape == (n, 6) and steps.dtype == np.int64
+    for i in rng.integers(0, n, 50):
+        np.testing.assert_array_equal(steps[i], cart_cmd(poses[i]))
+    np.testing.assert_allclose(cart_disp(steps)[:, :3], poses[:, :3], atol=arm.RESOLUTION)
+
+
+# --- Table A-2 ---------------------------------------------------------------------------
+
+TABLE_A2 = [
+    # x, y, z, pitch, roll, grip -> base, shoulder, elbow, R wrist, L wrist, grip
+    ([5, 1.5, 0, -90, 0, 0], [327, -477, 1149, 455, 312, 1149]),
+    ([5, 2, 0, -90, 0, 0], [428, -482, 1132, 477, 291, 1132]),
+    ([5.5, -2, 0, -90, 0, 0], [-393, -491, 1086, 298, 469, 1086]),
+]
+
+
+def test_table_a2_how_close_cart_cmd_comes():
+    """The thesis' training rows against cart_cmd, column by column.
+
+    What the gaps say about how the thesis made its table:
+    * The wrist columns differ by 2 theta1: the roll was measured in the
+      Cartesian frame (R1 = 1), so that frame is used here.
+    * The thesis multiplied degrees by Table 4-1's per-degree column (19.64,
+      11.55, 4.27) and rounded *down*; cart_cmd uses steps per revolution and
+      rounds to the nearest step, hence differences of one step.
+    * Shoulder and elbow: all three rows put the wrist 3.655 in above the table,
+      where Table 4-2's LL = 3.80 in (or Eqn 22's 3.93 in for a closed hand)
+      puts it higher. The hand length the thesis used for this table is not
+      stated; with 3.655 in every column agrees within one step, with the
+      library's Eqn 22 the shoulder is ~53 steps (2.7 deg) off.
+    """
+    poses = np.array([p for p, _ in TABLE_A2], dtype=float)
+    thesis = np.array([s for _, s in TABLE_A2])
+
+    # The thesis' arithmetic: Table 4-1's per-degree column, rounded down.
+    t1, t2, t3, p, r, _ = np.degrees(_angles(poses, "cartesian", hand_length=3.655)).T
+    per_degree = np.array([19.64, 19.64, 11.55, 4.27, 4.27])
+    motor_angles = np.column_stack([t1, -t2, -t3, -p - r, -p + r])
+    thesis_way = np.floor(motor_angles * per_degree)
+    np.testing.assert_array_equal(thesis_way, thesis[:, :5])
+    np.testing.assert_array_equal(thesis[:, 5], thesis[:, 2])  # grip 0: the hand follows
+    fitted = cart_cmd(poses, "cartesian", hand_length=3.655)
+    assert np.abs(fitted - thesis).max() <= 1
+
+    ours = cart_cmd(poses, "cartesian")
+    gap = ours - thesis
+    assert np.abs(gap[:, [0, 3, 4]]).max() <= 1  # base and wrists: rounding only
+    assert np.all((-56 <= gap[:, 1]) & (gap[:, 1] <= -50))  # shoulder: the hand length
+    assert np.abs(gap[:, [2, 5]]).max() <= 14  # elbow and the grip that follows it
+
+
+def _angles(poses_deg, roll_frame, hand_length):
+    rad = poses_deg.copy()
+    rad[:, 3:5] = np.radians(rad[:, 3:5])
+    q = kinematics.inverse(rad, hand_length=hand_length)
+    if roll_frame == "cartesian":
+        q[:, 4] -= q[:, 0]
+    return q
+
+
+# --- Unreachable: never clip ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "pose, words",
+    [
+        ([20, 0, 0, -90, 0, 0], ["[20, 0, 0, -90, 0, 0]", "out of reach", "14 in"]),
+        ([5, 0, -0.5, -90, 0, 0], ["in the table", "z = -0.500"]),
+        ([1.0, 0.2, 2, -90, 0, 0], ["into the body", "1.625 in"]),
+        ([-5, 0.1, 0, -90, 0, 0], ["shoulder at -79.6 deg", "-35 to 144 deg"]),
+        ([2, 0, 17, 0, 0, 0], ["shoulder at 148.9 deg", "-35 to 144 deg"]),
+        ([5, 0, 14, 0, 0, 0], ["elbow at 17.6 deg", "-149 to 0 deg", "forearm"]),
+        ([12, 0, 6, 60, 0, 0], ["pitch at 123.4 deg", "-90 to 90 deg", "relative to the forearm"]),
+        ([8, 0, 1, -150, 0, 0], ["pitch at -99.3 deg"]),
+        ([5, 0, 0, -90, 400, 0], ["roll at 400.0 deg", "-360 to 360 deg"]),
+        ([5, 0, 0, -90, 0, 3.5], ["grip at 3.5 in", "0 to 3 in"]),
+        ([5, 0, 0, -90, 0, -0.1], ["grip at -0.1 in"]),
+        ([5, float("nan"), 0, -90, 0, 0], ["[5, nan, 0, -90, 0, 0]", "not a finite number"]),
+        ([5, 0, float("inf"), -90, 0, 0], ["inf", "not a finite number"]),
+    ],
+)
+def test_unreachable_names_the_point_the_joint_and_the_limit(pose, words):
+    with pytest.raises(Unreachable) as err:
+        cart_cmd(pose)
+    for word in words:
+        assert word in str(err.value)
+    assert isinstance(err.value, ValueError)
+
+
+def test_an_array_names_its_first_offending_row():
+    poses = np.tile([8.0, 0, 0, -90, 0, 0], (6000, 1))
+    poses[5003] = [5, 0, -2, -90, 0, 0]  # in the table, in the second block
+    poses[5100] = [30, 0, 0, -90, 0, 0]  # out of reach, later
+    with pytest.raises(Unreachable, match=r"^row 5003: pose \[5, 0, -2, -90, 0, 0\] puts"):
+        cart_cmd(poses)
+    poses[17] = [5, 0, 0, -90, 0, 9]
+    with pytest.raises(Unreachable, match="^row 17: .*grip"):
+        cart_cmd(poses)
+
+
+def test_wrong_shapes_are_a_clear_error():
+    with pytest.raises(ValueError, match=r"6 numbers \[x, y, z, pitch, roll, grip\]"):
+        cart_cmd([5, 0, 0])
+    with pytest.raises(ValueError, match="6 entries"):
+        cart_disp([0, 0, 0])
+
+
+def test_inverse_refuses_beyond_reach_and_nan():
+    with pytest.raises(Unreachable, match="out of reach"):
+        kinematics.inverse([30, 0, 0, 0, 0, 0])
+    with pytest.raises(Unreachable, match="not a finite number"):
+        kinematics.inverse([np.nan, 0, 0, 0, 0, 0])
+
+
+# --- the arm drawn as points ---------------------------------------------------------------
+
+
+@settings(max_examples=200, deadline=None)
+@given(fractions)
+def test_joint_positions_end_at_forward_kinematics_and_keep_link_lengths(f):
+    q = _joint_vector_in_range(f)
+    pts = kinematics.joint_positions(q)
+    np.testing.assert_allclose(pts[-1], kinematics.forward(q)[:3], atol=1e-12)
+    links = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    np.testing.assert_allclose(
+        links, [arm.H, arm.L, arm.L, kinematics.hand_length(q[5])], atol=1e-12
+    )
+
+
+# --- import tmlib stays light ---------------------------------------------------------------
+
+
+def test_import_tmlib_loads_no_heavy_module():
+    code = (
+        "import sys, tmlib; heavy = {'sympy', 'meshcat', 'ipywidgets', 'skfuzzy', 'serial',"
+        " 'matplotlib'}; print(sorted(heavy & set(sys.modules)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
