@@ -86,7 +86,7 @@ def _parameter(value, name):
         raise TypeError(
             f"D-H parameter {name} must be a number or a SymPy expression, got {value!r}"
         ) from None
-    if not isinstance(value, sympy.Expr):
+    if not isinstance(value, sympy.Expr) or value.is_Matrix:
         raise TypeError(f"D-H parameter {name} must be a scalar expression, got {value!r}")
     return value
 
