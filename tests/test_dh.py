@@ -176,6 +176,9 @@ def test_numeric_says_what_is_wrong():
         dh.numeric(sp.eye(3), [theta1])
     with pytest.raises(TypeError, match="symbols"):
         dh.numeric(sp.eye(4), ["theta1"])
+    with pytest.raises(ValueError, match="once"):
+        dh.numeric(sp.eye(4), [theta1, theta1])
+    assert dh.teachmover_numeric(3.8) is dh.teachmover_numeric(arm.LL)  # compiled once
 
 
 # --- D-H angles against the geometric model --------------------------------------------

@@ -20,9 +20,9 @@ The D-H joint vector is ``[theta1, theta2, theta3, theta44, theta5]``, radians:
   the roll vector of Figure 4-6 (the bull's-eye on top of the hand), so the
   fingers open along y. At roll 0 and pitch 0 the bull's-eye points up and the
   fingers open horizontally; with the hand pointing down, x points away from
-  the base axis. Eqn 10 measures roll "X to Y as is usual" with the hand down,
-  i.e. about the downward-pointing approach axis taken negatively, while the
-  D-H theta5 turns about +z5: hence the minus sign, and no offset.
+  the base axis. With the hand down, Eqn 10 measures roll "X to Y as is
+  usual", counter-clockwise seen from above: a turn about -z5, since z5 then
+  points down. theta5 turns about +z5: hence the minus sign, and no offset.
 
 The chain carries no grip: the hand length LL is a constant of the table.
 """
@@ -216,6 +216,8 @@ def numeric(t, symbols, constants=None):
         raise TypeError(
             f"symbols must be a non-empty (nested) sequence of SymPy symbols, got {symbols!r}"
         )
+    if len(set(inputs)) != len(inputs):
+        raise ValueError(f"each symbol may be given once, got {symbols!r}")
     missing = t.free_symbols - set(inputs)
     if missing:
         names = ", ".join(sorted(map(str, missing)))
@@ -244,11 +246,10 @@ def numeric(t, symbols, constants=None):
                     out[block, k] = column
         return out.reshape(*v.shape[:lead], 4, 4)
 
-    evaluate.__doc__ = f"T(...) of shape (..., 4, 4) for values of {symbols} of shape (..., S)."
+    evaluate.__doc__ = f"(..., {', '.join(map(str, shape))}) values -> (..., 4, 4) matrices."
     return evaluate
 
 
-@lru_cache(maxsize=8)
 def teachmover_numeric(hand_length=arm.LL):
     """Eqn 26 as a numpy function of D-H joint vectors (..., 5) -> T (..., 4, 4).
 
@@ -261,6 +262,11 @@ def teachmover_numeric(hand_length=arm.LL):
            [ 1.  ,  0.  ,  0.  ,  7.68],
            [ 0.  ,  0.  ,  0.  ,  1.  ]])
     """
+    return _teachmover_numeric(float(hand_length))
+
+
+@lru_cache(maxsize=8)
+def _teachmover_numeric(hand_length):
     return numeric(teachmover_T(), TEACHMOVER_JOINTS, teachmover_constants(hand_length))
 
 
