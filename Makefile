@@ -18,8 +18,8 @@ lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.ip=127.0.0.1
 
 lint: $(STAMP)
-	$(BIN)/ruff check tmlib tests benchmarks examples
-	$(BIN)/ruff format --check tmlib tests benchmarks examples
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 
 test: lint
 	$(BIN)/python -m pytest tmlib tests

@@ -63,11 +63,12 @@ def peer_ik(poses):
     """ik_LM on the targets that tmlib's own FK gives for the same poses."""
     from spatialmath import SE3
 
+    from tmlib.dh import geometric_to_dh
+
     robot = teachmover_dhrobot()
     rad = poses.copy()
     rad[:, 3:5] = np.radians(rad[:, 3:5])
-    q = kinematics.inverse(rad, hand_length=arm.LL)
-    dh = np.column_stack([q[:, 0], q[:, 1], q[:, 2] - q[:, 1], q[:, 3] - q[:, 2], q[:, 4]])
+    dh = geometric_to_dh(kinematics.inverse(rad, hand_length=arm.LL))
     targets = [SE3(robot.fkine(row).A) for row in dh]
     start = time.perf_counter()
     solved = sum(bool(robot.ik_LM(t, q0=np.zeros(5)).success) for t in targets)
