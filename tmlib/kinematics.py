@@ -35,6 +35,7 @@ __all__ = [
     "cart_cmd",
     "cart_disp",
     "named_pose_steps",
+    "check_steps",
     "ROLL_FRAMES",
 ]
 
@@ -224,10 +225,11 @@ def _reach_problems(parts):
     ]
 
 
-def _workspace_problems(z, parts):
+def _workspace_problems(z, parts, below_table=0.0):
     """The table and the body: the finger centre and the wrist stay out of both."""
     zw, rr, r0, rb = parts["zw"], parts["rr"], parts["r0"], arm.BODY_RADIUS
-    below = (z < -arm.TABLE_TOLERANCE) | (zw < -arm.TABLE_TOLERANCE)
+    floor = -arm.TABLE_TOLERANCE - below_table
+    below = (z < floor) | (zw < floor)
     body = ((np.abs(rr) < rb) & (z < arm.H)) | ((np.abs(r0) < rb) & (zw < arm.H))
     return [
         (
@@ -248,7 +250,7 @@ def _workspace_problems(z, parts):
     ]
 
 
-def _limit_problems(t1, t2, t3, p, r, g):
+def _limit_problems(t1, t2, t3, p, r, g, eps=_ANGLE_EPS):
     values = {
         "base": t1,
         "shoulder": t2,
@@ -267,7 +269,7 @@ def _limit_problems(t1, t2, t3, p, r, g):
             unit, scale = "deg", 180 / np.pi
         problems.append(
             (
-                (value < lo - _ANGLE_EPS) | (value > hi + _ANGLE_EPS),
+                (value < lo - eps) | (value > hi + eps),
                 lambda i, name=name, value=value, lo=lo, hi=hi, what=what, unit=unit, k=scale: (
                     f"needs the {name} at {value[i] * k:.1f} {unit}, past its range of "
                     f"{lo * k:g} to {hi * k:g} {unit} ({what})"
@@ -383,3 +385,43 @@ def named_pose_steps(name: str, **kwargs) -> np.ndarray:
     except KeyError:
         raise ValueError(f"unknown pose {name!r}: the named poses are {arm.POSE_NAMES}") from None
     return cart_cmd(pose, **kwargs)
+
+
+def check_steps(steps, *, below_table=0.0) -> None:
+    """Refuse motor half-steps from Home that put a joint past its range or the hand
+    into the table or the body: raises ``Unreachable``, returns None if all is well.
+
+    The check ``cart_cmd`` makes, for a register vector (or an (N, 6) array)
+    instead of a pose, with the slack of whole steps: a range's end may be
+    passed by half a step of its motor, the table top by the arm's resolution
+    (``cart_cmd`` rounds to the nearest step, so its own answers must pass).
+    ``below_table`` (inches) lets the finger centre go that much further below
+    the table top, for a spring-loaded pen pressed onto the paper.
+
+    >>> check_steps([0, -522, 1159, 384, 384, 1159])   # Cal Pt
+    >>> check_steps([1800, -522, 1159, 384, 384, 1159])
+    Traceback (most recent call last):
+    ...
+    tmlib.kinematics.Unreachable: pose [-0.1422, 5.0014, -0.0028, -90, 0, 0] needs the base at \
+91.6 deg, past its range of -90 to 90 deg (base angle theta1)
+    >>> check_steps([0, -500, 1159, 384, 384, 1159], below_table=0.2)   # pen 0.13 in down
+    """
+    s = joints._as_vectors(steps, "motor steps")
+    shown = cart_disp(s)
+    _check_finite(s, shown, "motor steps")
+    q = joints.steps_to_angles(s).reshape(-1, 6)
+    t1, t2, t3, p, r, g = np.ascontiguousarray(q.T)
+    ll = hand_length(g)
+    r0 = arm.L * np.cos(t2) + arm.L * np.cos(t3)  # the wrist from the base axis
+    zw = arm.H + arm.L * np.sin(t2) + arm.L * np.sin(t3)
+    rr = r0 + ll * np.cos(p)
+    z = zw + ll * np.sin(p)
+    parts = {"zw": zw, "rr": rr, "r0": r0}
+    problems = _workspace_problems(z, parts, below_table + arm.RESOLUTION)
+    problems += _limit_problems(t1, t2, t3, p, r, g, eps=_HALF_STEP)
+    _raise_first(problems, shown)
+
+
+#: Half a half-step of the finest-geared motor (the wrists), in radians; also
+#: more than half a hand step in inches (0.5 / 371).
+_HALF_STEP = 0.5 / arm.STEPS_PER_RAD["right wrist"]
