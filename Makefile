@@ -22,7 +22,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 
 test: lint
-	$(BIN)/python -m pytest tmlib tests
+	$(BIN)/python -m pytest tmlib tests README.md
 	@if ls notebooks/*.ipynb >/dev/null 2>&1; then \
 	  $(BIN)/python -m pytest -p no:doctest --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
 	fi
