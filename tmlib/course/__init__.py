@@ -1,0 +1,15 @@
+"""The course machinery: exercise checks, the student release and the grader.
+
+* ``tmlib.course.check``: what a notebook's check cells call. It grades one
+  exercise with partial credit, prints a verdict a student can act on, and,
+  when the grader runs the notebook, records the score for it.
+* ``tmlib.course.notebook``: reading exercises out of a notebook and making the
+  student release (solutions replaced by stubs, outputs cleared).
+* ``tmlib.course.grade``: running a submission in a real Jupyter kernel under
+  time limits and writing Gradescope's ``results.json``.
+* ``tmlib.course.cli``: the ``tmlib-course`` command (``release``, ``grade``,
+  ``execute``).
+
+Importing this package imports nothing heavy: the Jupyter machinery loads only
+when a notebook is run.
+"""

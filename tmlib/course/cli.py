@@ -1,0 +1,96 @@
+"""The ``tmlib-course`` command: release student notebooks, grade a submission, execute a notebook.
+
+::
+
+    tmlib-course release notebooks/ release/          # student versions of every notebook
+    tmlib-course grade submission.ipynb --out results/  # Gradescope's results.json, and a summary
+    tmlib-course execute notebooks/01_forward_kinematics.ipynb   # save outputs for nbval
+
+``grade`` exits 0 whenever it wrote a results file, whatever the submission did;
+every command exits 2 for a usage error and 1 when it could not do its job.
+
+>>> _parser().parse_args(["grade", "submission.ipynb"]).cell_timeout
+60.0
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import grade as _grade
+from . import notebook as _notebook
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tmlib-course", description="Release, grade and execute the course notebooks."
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser(
+        "release", help="write student notebooks: solutions stubbed, outputs cleared"
+    )
+    r.add_argument("src", help="the instructor's notebooks (a directory, or one .ipynb)")
+    r.add_argument("out_dir", help="where the student notebooks go (not the source directory)")
+
+    g = sub.add_parser("grade", help="run a submission and write Gradescope's results.json")
+    g.add_argument("notebook", help="the submitted .ipynb")
+    g.add_argument(
+        "--out", default=None, help="results file, or a directory for results.json (default: .)"
+    )
+    g.add_argument(
+        "--cell-timeout",
+        type=float,
+        default=_grade.CELL_TIMEOUT,
+        help=f"seconds per cell before it is interrupted (default {_grade.CELL_TIMEOUT:g})",
+    )
+    g.add_argument(
+        "--timeout",
+        type=float,
+        default=_grade.TOTAL_TIMEOUT,
+        help=f"seconds for the whole notebook (default {_grade.TOTAL_TIMEOUT:g})",
+    )
+
+    e = sub.add_parser("execute", help="run notebooks and save their outputs (for nbval)")
+    e.add_argument("notebooks", nargs="+", help="the .ipynb files to run in place")
+    e.add_argument(
+        "--cell-timeout", type=float, default=_grade.CELL_TIMEOUT, help="seconds per cell"
+    )
+    return p
+
+
+def main(argv=None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    args = _parser().parse_args(argv)
+    name = f"tmlib-course {args.command}"
+    if args.command == "release":
+        try:
+            written = _notebook.release(args.src, args.out_dir)
+        except (ValueError, OSError) as e:
+            print(f"{name}: {e}", file=sys.stderr)
+            return 1
+        for path in written:
+            print(f"released {path}")
+        return 0
+    if args.command == "grade":
+        if args.cell_timeout <= 0 or args.timeout <= 0:
+            print(f"{name}: time limits must be positive", file=sys.stderr)
+            return 2
+        res = _grade.grade(args.notebook, args.cell_timeout, args.timeout)
+        target = _grade.write_results(res, args.out)
+        print(_grade.summary(res))
+        print(f"results written to {target}")
+        return 0
+    for path in args.notebooks:
+        try:
+            _grade.execute(path, args.cell_timeout)
+        except Exception as e:  # a failing cell: say which, keep the file as it was
+            print(f"{name}: {path}: {type(e).__name__}: {e}", file=sys.stderr)
+            return 1
+        print(f"executed {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

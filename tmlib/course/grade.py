@@ -1,0 +1,312 @@
+"""Grade a submitted notebook: run it in a real Jupyter kernel under time limits, collect scores.
+
+The grader runs every cell in a fresh ``python3`` kernel, with the notebook's
+folder as the working directory, a per-cell and a total time limit, and the
+environment variable ``TMLIB_COURSE_SCORES`` naming a scratch file. Each check
+cell that finishes appends its exercise's score to that file
+(``tmlib.course.check``); the grader reads it afterwards. That makes the grade
+robust to what a submission does:
+
+* a cell that raises does not stop the run (later exercises are still graded),
+  and the error is reported;
+* a cell that runs past the per-cell limit is interrupted, and the run goes on;
+  if the kernel does not answer the interrupt, it is killed at the total limit;
+* an exercise whose check never reported scores 0 with the reason: its check
+  cell is missing (deleted, or its ``check.exercise`` line changed), it raised,
+  it timed out, or the run stopped before it.
+
+Which exercises there are comes from the notebook's metadata, written by the
+release (``tmlib-course release``), together with the check cells found in it;
+each exercise's maximum is the one declared there, whatever a check cell claims.
+
+``results(...)`` is Gradescope's ``results.json``: ``score``,
+``execution_time``, ``output`` and ``tests`` (``name``, ``score``,
+``max_score``, ``output``), keys always in that order.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from .check import SCORES_ENV
+from .notebook import METADATA_KEY, exercises
+
+__all__ = ["CELL_TIMEOUT", "TOTAL_TIMEOUT", "grade", "write_results", "summary", "execute"]
+
+CELL_TIMEOUT = 60.0  #: seconds a cell may run before it is interrupted
+TOTAL_TIMEOUT = 600.0  #: seconds the whole notebook may run
+_KILL_GRACE = 10.0  # seconds past the total before a kernel that ignores interrupts is killed
+
+
+def _client(nb, cwd, timeout, **kwargs):
+    from nbclient import NotebookClient
+
+    return NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name="python3",
+        record_timing=False,
+        store_widget_state=False,
+        resources={"metadata": {"path": str(cwd)}},
+        **kwargs,
+    )
+
+
+def _first_line(source: str) -> str:
+    line = next((s.strip() for s in source.splitlines() if s.strip()), "")
+    return line if len(line) <= 40 else line[:37] + "..."
+
+
+def _cell_errors(cell) -> str | None:
+    for out in cell.get("outputs", []):
+        if out.get("output_type") == "error":
+            value = str(out.get("evalue", "")).strip()
+            return f"{out.get('ename', 'Error')}: {value}" if value else out.get("ename", "Error")
+    return None
+
+
+def _run(nb, cwd, env, cell_timeout, total_timeout):
+    """Run ``nb`` in place. Returns (per-cell events, why the run stopped early or None)."""
+    from nbclient.exceptions import DeadKernelError
+
+    client = _client(nb, cwd, cell_timeout, allow_errors=True, interrupt_on_timeout=True)
+    events: dict[int, dict] = {}
+    start = time.monotonic()
+    watchdog_fired = threading.Event()
+
+    def kill():
+        watchdog_fired.set()
+        process = getattr(getattr(client.km, "provisioner", None), "process", None)
+        if process is not None:
+            process.kill()
+
+    grace = min(_KILL_GRACE, max(1.0, total_timeout / 4))
+    watchdog = threading.Timer(total_timeout + grace, kill)
+    watchdog.daemon = True
+    try:
+        watchdog.start()
+        with client.setup_kernel(env=env, stderr=subprocess.DEVNULL):
+            for index, cell in enumerate(nb.cells):
+                if cell.cell_type != "code" or not cell.source.strip():
+                    continue
+                left = total_timeout - (time.monotonic() - start)
+                if left <= 0:
+                    return events, f"the total time limit of {total_timeout:g} s was reached"
+                client.timeout = max(1, int(min(cell_timeout, left)))
+                began = time.monotonic()
+                try:
+                    client.execute_cell(cell, index)
+                except DeadKernelError:
+                    if watchdog_fired.is_set():
+                        return events, (
+                            f"the kernel was stopped at the total time limit of "
+                            f"{total_timeout:g} s, in cell {index + 1}"
+                        )
+                    return events, f"the kernel died in cell {index + 1}"
+                took = time.monotonic() - began
+                events[index] = {
+                    "error": _cell_errors(cell),
+                    "timed_out": took >= client.timeout,
+                    "limit": client.timeout,
+                }
+    except Exception as e:  # the kernel did not start, or the run broke in a way we cannot help
+        return events, f"the notebook could not be run: {type(e).__name__}: {e}"
+    finally:
+        watchdog.cancel()
+    return events, None
+
+
+def _read_scores(path: Path) -> dict[str, dict]:
+    scores = {}
+    if not path.exists():
+        return scores
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        try:
+            record = json.loads(line)
+            scores[str(record["id"])] = record  # a check run twice: the last one counts
+        except (ValueError, KeyError, TypeError):
+            continue
+    return scores
+
+
+def _expected(nb) -> list[dict]:
+    declared = nb.metadata.get(METADATA_KEY, {}).get("exercises", [])
+    found = {e["id"]: e for e in exercises(nb)}
+    listed = []
+    for e in declared:
+        try:
+            listed.append(
+                {"id": str(e["id"]), "points": float(e["points"]), "title": e.get("title")}
+            )
+        except (KeyError, TypeError, ValueError):
+            continue
+    ids = {e["id"] for e in listed}
+    listed += [e for i, e in found.items() if i not in ids]
+    return listed
+
+
+def _test_name(e: dict) -> str:
+    return f"Exercise {e['id']}" + (f": {e['title']}" if e.get("title") else "")
+
+
+def _unscored(e, found, events, stopped):
+    """Why exercise ``e`` has no score, as the test's output."""
+    call = f'check.exercise("{e["id"]}", ...)'
+    if e["id"] not in found:
+        return (
+            f"check cell missing: no cell runs {call}, so this exercise scores 0. "
+            f"Copy the check cell back from the released notebook."
+        )
+    index = found[e["id"]]["cell"]
+    event = events.get(index)
+    if event is None:
+        return f"not run: {stopped or 'the run stopped before its check cell'}."
+    if event["timed_out"]:
+        return (
+            f"the check cell was stopped at the time limit of {event['limit']:g} s: "
+            f"does your code loop forever?"
+        )
+    if event["error"]:
+        hint = ""
+        if event["error"].startswith("NameError"):
+            hint = " (was a cell above it deleted, or did it fail?)"
+        return f"the check cell failed: {event['error']}{hint}"
+    return "the check cell ran but reported no score (did it change?)."
+
+
+def grade(notebook, cell_timeout: float = CELL_TIMEOUT, total_timeout: float = TOTAL_TIMEOUT):
+    """Run a submitted notebook and return Gradescope's results as a dict (see the module doc).
+
+    Never raises for a bad submission: an unreadable notebook, a crash, a hang
+    or deleted checks all give a results dict that says so.
+    """
+    import nbformat
+
+    start = time.monotonic()
+    path = Path(notebook)
+    try:
+        nb = nbformat.read(path, as_version=4)
+    except Exception as e:
+        msg = f"could not read {path.name} as a notebook: {type(e).__name__}: {e}"
+        return results([], msg, time.monotonic() - start)
+    expected = _expected(nb)
+    found = {e["id"]: e for e in exercises(nb)}
+    with tempfile.TemporaryDirectory(prefix="tmlib-grade-") as tmp:
+        scores_file = Path(tmp) / "scores.jsonl"
+        env = {**os.environ, SCORES_ENV: str(scores_file)}
+        events, stopped = _run(nb, path.parent.resolve(), env, cell_timeout, total_timeout)
+        scores = _read_scores(scores_file)
+
+    tests = []
+    for e in expected:
+        record = scores.get(e["id"])
+        if record is None:
+            tests.append(_test(e, 0.0, _unscored(e, found, events, stopped)))
+            continue
+        try:
+            score = min(max(float(record.get("score", 0.0)), 0.0), e["points"])
+        except (TypeError, ValueError):
+            score = 0.0
+        output = str(record.get("output", ""))
+        event = events.get(found.get(e["id"], {}).get("cell"))
+        if event and event["timed_out"]:
+            output += f"\n(this cell was stopped at the time limit of {event['limit']:g} s)"
+        tests.append(_test(e, score, output))
+
+    notes = []
+    check_cells = {e["cell"] for e in found.values()}
+    for index, event in sorted(events.items()):
+        if index in check_cells:
+            continue
+        where = f"cell {index + 1} ({_first_line(nb.cells[index].source)!r})"
+        if event["timed_out"]:
+            notes.append(f"{where} was stopped at the time limit of {event['limit']:g} s.")
+        elif event["error"]:
+            notes.append(f"{where} raised {event['error']}")
+    if stopped:
+        notes.append(f"The run stopped early: {stopped}.")
+    return results(tests, "\n".join(notes), time.monotonic() - start)
+
+
+def _test(e, score, output):
+    return {
+        "name": _test_name(e),
+        "score": round(score, 6),
+        "max_score": e["points"],
+        "output": output,
+    }
+
+
+def results(tests: list[dict], notes: str, seconds: float) -> dict:
+    """Gradescope's results dict from the tests, with the total and a summary first.
+
+    >>> results([{"name": "Exercise 1.1", "score": 2.0, "max_score": 4.0, "output": ""}],
+    ...         "", 3.14159)  # doctest: +ELLIPSIS
+    {'score': 2.0, 'execution_time': 3.1, 'output': 'Total: 2/4', 'tests': [...]}
+    """
+    score = round(sum(t["score"] for t in tests), 6)
+    total = sum(t["max_score"] for t in tests)
+    output = f"Total: {score:g}/{total:g}" + (f"\n{notes}" if notes else "")
+    return {
+        "score": score,
+        "execution_time": round(seconds, 1),
+        "output": output,
+        "tests": tests,
+    }
+
+
+def write_results(res: dict, out=None) -> Path:
+    """Write ``results.json`` to ``out`` (a file, or a directory to put it in; default: here)."""
+    target = Path(out) if out is not None else Path("results.json")
+    if target.is_dir():
+        target = target / "results.json"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(res, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    return target
+
+
+def summary(res: dict) -> str:
+    """A few lines for the terminal: each exercise's score, and what went wrong where it did.
+
+    >>> print(summary(results([
+    ...     {"name": "Exercise 1.1", "score": 4.0, "max_score": 4.0, "output": "..."},
+    ...     {"name": "Exercise 1.2", "score": 0.0, "max_score": 3.0,
+    ...      "output": "Exercise 1.2: 0/3\\n  ✗ 0/3  not done yet"}], "", 1.0)))
+      4/4  Exercise 1.1
+      0/3  Exercise 1.2
+             ✗ 0/3  not done yet
+    Total: 4/7
+    """
+    lines = []
+    for t in res["tests"]:
+        lines.append(f"{t['score']:>3g}/{t['max_score']:<3g} {t['name']}")
+        if t["score"] < t["max_score"]:
+            wrong = [s.strip() for s in t["output"].splitlines() if s.strip().startswith("✗")]
+            for text in wrong or t["output"].splitlines()[:1]:
+                lines.append(f"         {text}")
+    lines.append(res["output"])
+    return "\n".join(lines)
+
+
+def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
+    """Run an instructor's notebook and save it with its outputs, for nbval to check.
+
+    Saves nothing that changes from run to run: no cell timings, no widget state.
+    Raises ``nbclient.exceptions.CellExecutionError`` (and leaves the file as it
+    was) if a cell fails.
+    """
+    import nbformat
+
+    path = Path(notebook)
+    nb = nbformat.read(path, as_version=4)
+    _client(nb, path.parent.resolve(), int(timeout)).execute()
+    nb.metadata.pop("widgets", None)
+    for cell in nb.cells:
+        cell.metadata.pop("execution", None)
+    nbformat.write(nb, path)
