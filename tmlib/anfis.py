@@ -74,6 +74,7 @@ __all__ = [
     "ROLL_FRAME",
     "TABLE_A3_MFS",
     "TABLE_A3_EPOCHS",
+    "LSE_RIDGE",
     "gbellmf",
     "initial_premises",
     "hybrid_pass",
@@ -119,7 +120,9 @@ TABLE_A3_EPOCHS = {
     "grip": 250,
 }  #: training epochs per motor (Table A-3)
 
-_KALMAN_RIDGE = 1e-6  # 1 / the initial covariance of MATLAB's Kalman filter (1e6 I)
+#: Ridge weight of the least-squares pass: 1 / the initial covariance (1e6 I) of
+#: the Kalman filter MATLAB solves it with.
+LSE_RIDGE = 1e-6
 
 
 # --- membership functions ----------------------------------------------------------
@@ -231,11 +234,19 @@ def _normalised(w):
 
 
 def _least_squares(design, y):
-    """Ridge solution with MATLAB's Kalman-filter weight, computed stably."""
-    p = design.shape[1]
-    stacked = np.vstack([design, np.sqrt(_KALMAN_RIDGE) * np.eye(p)])
-    target = np.concatenate([y, np.zeros(p)])
-    return np.linalg.lstsq(stacked, target, rcond=None)[0]
+    """Ridge solution with MATLAB's Kalman-filter weight.
+
+    (A'A + r I)^-1 A'y, or the same as A' (A A' + r I)^-1 y when there are fewer
+    samples than consequents (many membership functions): the smaller system.
+    """
+    n, p = design.shape
+    if n >= p:
+        gram = design.T @ design
+        gram[np.diag_indices(p)] += LSE_RIDGE
+        return np.linalg.solve(gram, design.T @ y)
+    gram = design @ design.T
+    gram[np.diag_indices(n)] += LSE_RIDGE
+    return design.T @ np.linalg.solve(gram, y)
 
 
 def hybrid_pass(x, y, premises):
