@@ -6,6 +6,9 @@ per input, trained 100 epochs on the 81-point mesh, is within 2 half-steps of
 motors; after 20 epochs it is within 5.
 """
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -297,6 +300,18 @@ def test_bad_data_is_named():
         anfis.predict_steps({"wrist": model}, [[5, 0]])
     with pytest.raises(ValueError, match="unknown motor"):
         anfis.study(motors=("hand",))
+    with pytest.raises(ValueError, match="square n x n mesh"):
+        anfis.study(grid=anfis.mesh()[:80], epochs=1)
+
+
+def test_importing_anfis_stays_light():
+    code = (
+        "import sys, tmlib; assert 'tmlib.anfis' not in sys.modules; import tmlib.anfis; "
+        "print(sorted(m for m in ('matplotlib', 'scipy', 'sympy', 'anfis_toolbox') "
+        "if m in sys.modules))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "[]"
 
 
 # --- the independent peer: anfis-toolbox (PyPI) ---------------------------------------

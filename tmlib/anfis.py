@@ -29,7 +29,7 @@ Training is MATLAB's hybrid learning, one epoch at a time:
    normalised: ``params -= step_size * grad / |grad|``);
 4. the step grows by ``increase_rate`` (1.1) after four decreases of the error
    in a row and shrinks by ``decrease_rate`` (0.9) after two oscillations
-   (down, up, down, up), with at least four epochs between two changes of a kind.
+   (up, down, up, down), with at least four epochs between two changes of a kind.
 
 Which mesh the thesis trained on is a decision this module has to make. The
 thesis calls it "a 2 in x 2 in rectangle centered about point (0, 7) on the
@@ -309,7 +309,7 @@ def _check_premises(premises, n_inputs):
 
 
 def _step_change(errors, i, last, oscillating):
-    """MATLAB's test at epoch i: 4 decreases in a row, or down-up-down-up."""
+    """MATLAB's test at epoch i: 4 decreases in a row, or up-down-up-down."""
     if i - last < 4:
         return False
     e = errors[i - 4 : i + 1]
@@ -379,7 +379,11 @@ class Anfis:
 
     @property
     def n_rules(self) -> int:
-        """Number of rules: n_mfs ** n_inputs (known once fitted)."""
+        """Number of rules: n_mfs ** n_inputs (known once fitted).
+
+        >>> Anfis(n_mfs=3, epochs=1).fit(mesh(n=3), np.arange(9.0)).n_rules
+        9
+        """
         self._check_fitted()
         return self.consequents_.shape[0]
 
@@ -414,7 +418,12 @@ class Anfis:
         return model
 
     def fit(self, x, y) -> Anfis:
-        """Train on inputs ``x`` (N, n_inputs) and targets ``y`` (N,); returns self."""
+        """Train on inputs ``x`` (N, n_inputs) and targets ``y`` (N,); returns self.
+
+        >>> model = Anfis(n_mfs=2, epochs=3).fit(mesh(n=4), np.arange(16.0) ** 2)
+        >>> model.errors_.round(3), model.step_sizes_
+        (array([0.541, 0.535, 0.528]), array([0.01, 0.01, 0.01]))
+        """
         x = _as_inputs(x)
         y = np.asarray(y, dtype=float).reshape(-1)
         if len(y) != len(x):
@@ -453,7 +462,12 @@ class Anfis:
             raise RuntimeError("this Anfis is not trained yet: call fit(x, y) first")
 
     def predict(self, x) -> np.ndarray:
-        """The system's output at inputs ``x`` (N, n_inputs), shape (N,)."""
+        """The system's output at inputs ``x`` (N, n_inputs), shape (N,).
+
+        >>> model = Anfis.from_parameters([[[1.0, 2.0, 0.0], [1.0, 2.0, 2.0]]], [[1, 0], [-1, 4]])
+        >>> model.predict([[0.0], [1.0], [2.0]]).round(3)     # the two lines meet at x = 2
+        array([0.222, 2.   , 2.   ])
+        """
         self._check_fitted()
         x = _as_inputs(x)
         n_in = self.premises_.shape[0]
@@ -622,11 +636,19 @@ class StudyResult:
     step_error: np.ndarray
 
     def max_step_error(self) -> np.ndarray:
-        """max |ANFIS - cart_cmd| over the test mesh, half-steps, (motors, counts)."""
+        """max |ANFIS - cart_cmd| over the test mesh, half-steps, (motors, counts).
+
+        >>> study(n_mfs=(2, 3), epochs=2, motors=("elbow",)).max_step_error()
+        array([[5, 3]])
+        """
         return np.abs(self.step_error).max(axis=-1)
 
     def std_step_error(self) -> np.ndarray:
-        """Standard deviation of the step error over the test mesh, (motors, counts)."""
+        """Standard deviation of the step error over the test mesh, (motors, counts).
+
+        >>> study(n_mfs=(2, 3), epochs=2, motors=("elbow",)).std_step_error().round(2)
+        array([[1.74, 0.98]])
+        """
         return self.step_error.std(axis=-1)
 
     def optimal(self, tol: float = 0.01) -> dict:
@@ -635,6 +657,9 @@ class StudyResult:
         The count with the smallest standard deviation of the test step error
         (the thesis' criterion), and the epoch at which its training error
         saturates (``saturation_epoch``).
+
+        >>> study(n_mfs=(2, 3), epochs=20, motors=("base",)).optimal()
+        {'base': (3, 20)}
         """
         best = self.std_step_error().argmin(axis=1)
         return {
@@ -643,7 +668,11 @@ class StudyResult:
         }
 
     def index(self, motor, n_mfs):
-        """(motor index, count index) of a motor name and a membership count."""
+        """(motor index, count index) of a motor name and a membership count.
+
+        >>> study(n_mfs=(2, 3), epochs=1, motors=("base", "grip")).index("grip", 3)
+        (1, 1)
+        """
         if motor not in self.motors:
             raise ValueError(f"motor {motor!r} is not in this study: {self.motors}")
         if n_mfs not in self.n_mfs:
@@ -656,8 +685,10 @@ def study(n_mfs=range(2, 8), epochs=150, motors=arm.MOTORS, grid=None, density=3
 
     For each motor and count: train for ``epochs`` on ``training_matrix(grid)``
     (timing it), keep the error history, and compare the best epoch's model with
-    ``cart_cmd`` on the ``density`` times denser mesh. The thesis ran counts 2-7
-    for 150 epochs; that takes a few seconds here.
+    ``cart_cmd`` on the ``density`` times denser mesh. ``grid`` is a square
+    mesh as ``mesh`` makes it (the default is ``mesh()``); the test mesh fills
+    its bounding box. The thesis ran counts 2-7 for 150 epochs; that takes a
+    second or two here.
 
     >>> r = study(n_mfs=(2, 3), epochs=10, motors=("base",))
     >>> r.errors.shape, r.step_error.shape
@@ -679,6 +710,8 @@ def study(n_mfs=range(2, 8), epochs=150, motors=arm.MOTORS, grid=None, density=3
         test_xy = mesh(density=density)
     else:  # a user's grid: densify its bounding box alike
         n = int(round(np.sqrt(len(xy))))
+        if n * n != len(xy) or n < 2:
+            raise ValueError(f"grid must be a square n x n mesh (see mesh()), got {len(xy)} points")
         test_xy = mesh(
             n, density, (xy[:, 0].min(), xy[:, 0].max()), (xy[:, 1].min(), xy[:, 1].max())
         )
