@@ -1,0 +1,409 @@
+"""The simulated Teachmover: firmware (on its own clock), world, and the pyserial URL handler."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+import serial
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import tmlib.sim
+from tmlib import kinematics, protocol
+from tmlib.sim import Firmware, Simulator, World
+from tmlib.sim.protocol_teachmover import parse_url
+from tmlib.sim.world import PEN_SWITCH_TRAVEL, SAMPLE_RATE, TOUCH_INPUT
+
+CHAR = 10 / 9600
+
+
+def talk(sim, *lines):
+    """Send lines to a timescale-0 simulator; every reply line it sent back, decoded."""
+    sim.write("".join(f"{line}\r" for line in lines).encode())
+    return sim.take().decode().split("\r")[:-1]
+
+
+def fast(**options):
+    return Simulator(timescale=0, **options)
+
+
+# --- every command -------------------------------------------------------------------
+
+
+def test_step_read_and_reset():
+    sim = fast(pen=False)
+    assert talk(sim, "@STEP 200,10,-20,30,-40,50,60,5", "@READ") == [
+        "1",
+        "1",
+        "10,-20,30,-40,50,60,255",
+    ]
+    assert sim.firmware.outputs == 5
+    assert talk(sim, "@STEP 200 1 1 1 1 1 1") == ["1"]  # spaces separate as well as commas
+    assert sim.registers == [11, -19, 31, -39, 51, 61]
+    before = sim.true_steps
+    assert talk(sim, "@RESET", "@READ") == ["1", "1", "0,0,0,0,0,0,255"]  # hand still open
+    assert np.array_equal(sim.true_steps, before)  # the registers are zeroed, the arm stays
+    assert not sim.firmware.motor_current
+
+
+def test_registers_are_16_bit():
+    sim = fast(pen=False, lost_steps=False)
+    sim.firmware.registers = [32767, -32768, 0, 0, 0, 0]
+    assert talk(sim, "@STEP 245,1,-1,0,0,0,0", "@READ")[2].startswith("-32768,32767,")
+
+
+def test_close_shuts_the_hand_and_closes_the_grip_switch():
+    sim = fast(pen=False)
+    assert talk(sim, "@STEP 240,0,0,0,0,0,742") == ["1"]  # open 2 in
+    assert protocol.parse_read(talk(sim, "@READ")[1]).inputs.closed(0) is False
+    assert talk(sim, "@CLOSE", "@READ") == ["1", "1", "0,0,0,0,0,0,254"]
+    assert talk(sim, "@CLOSE 100") == ["1"]  # already shut: nothing to do
+
+
+def test_set_waits_for_rec_or_mode():
+    sim = fast(pen=False)
+    sim.write(b"@SET 100\r@READ\r")
+    assert sim.take() == b""  # control is with the Teach Control: the host waits
+    sim.jog(0, 25)
+    sim.press("REC")
+    assert sim.take() == b"1\r1\r25,0,0,0,0,0,254\r"
+    with pytest.raises(RuntimeError, match="@SET"):
+        sim.jog(0, 1)
+    with pytest.raises(ValueError, match="no Teach Control key 'ENTER'"):
+        sim.press("ENTER")
+
+
+def test_arm_changes_the_recognition_character():
+    sim = fast()
+    assert talk(sim, "@ARM B", "@READ", "BREAD") == ["1", "0", "1", "0,0,0,0,0,0,254"]
+    assert talk(sim, "BARM @", "@RESET") == ["1", "1"]
+    assert talk(sim, "@ARM", "@ARM  ", "@ARM AB") == ["0", "0", "0"]
+
+
+def test_keys_reach_read():
+    sim = fast()
+    sim.press("GRIP")
+    assert talk(sim, "@READ")[1] == f"0,0,0,0,0,0,{3 * 256 + 254}"
+    sim.set_input(5, True)
+    assert protocol.parse_read(talk(sim, "@READ")[1]).inputs.closed(5)
+
+
+def test_stored_program():
+    sim = fast(pen=False, lost_steps=False)
+    targets = [[100, -50, 20, 0, 0, 20], [0, 0, 0, 10, -10, 0]]
+    lines = [protocol.qwrite_cmd(n, protocol.pack_step(200, t))[:-1] for n, t in enumerate(targets)]
+    assert talk(sim, *lines) == ["1", "1"]
+    dump = talk(sim, "@QDUMP")
+    assert dump[-1] == "1" and len(dump) == 3
+    assert [protocol.unpack_step(protocol.parse_qdump_line(d)[1]) for d in dump[:2]] == [
+        (1, 200, t) for t in targets
+    ]
+    assert talk(sim, "@STEP 200,7,7,7,7,7,7", "@RUN") == ["1", "1"]
+    assert sim.registers == targets[-1]  # positions are absolute, wherever the arm started
+    assert talk(sim, "@QWRITE 53,0,0,0,0,0,0,0", "@QWRITE 0,0,0,0,0,0,0") == ["0", "0"]
+
+
+def test_run_stops_at_a_step_that_is_not_a_move():
+    sim = fast(pen=False, lost_steps=False)
+    talk(sim, protocol.qwrite_cmd(1, protocol.pack_step(200, [5, 0, 0, 0, 0, 0]))[:-1])
+    assert talk(sim, "@RUN") == ["1"]
+    assert sim.registers == [0] * 6  # step 0 is empty: the program ends there
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "@STEP 246,0,0,0,0,0,0",
+        "@STEP 100,0,0,0,0,0",
+        "@STEP 100,0,0,0,0,0,0,0,0",
+        "@STEP 100,0,0,32768,0,0,0",
+        "@STEP 100,0,0,0,0,0,0,256",
+        "@STEP 100,,0,0,0,0,0",
+        "@STEP 100,0.5,0,0,0,0,0",
+        "@step 100,0,0,0,0,0,0",
+        "@READ 1",
+        "@READX",
+        "READ",
+        "#READ",
+        "@",
+        "@CLOSE 1,2",
+        "@DELAY 256",
+        "@DELAY",
+        "@QDUMP 0",
+        "@RUN 1",
+        "@RESET 0",
+        "@SET 300",
+        "@HELLO",
+        "@" + "9" * 200,
+    ],
+)
+def test_anything_malformed_is_a_syntax_error(line):
+    assert talk(fast(), line) == ["0"]
+
+
+def test_terminal_typing():
+    sim = fast()
+    # CR LF line ends, a blank line, and a backspace to correct a typo
+    sim.write(b"@RESEX\x7fT\r\n\r\n  @READ \r\n")
+    assert sim.take() == b"1\r1\r0,0,0,0,0,0,254\r"
+
+
+# --- timing, on the firmware's own clock ---------------------------------------------------
+
+
+def test_read_timing_is_the_wire_time_of_its_characters():
+    fw = Firmware(World())
+    fw.receive(b"@READ\r", now=0.0)
+    fw.advance(1.0)
+    times = [t for t, _ in fw._tx]
+    assert times[0] == pytest.approx(7 * CHAR)  # 6 in, then the first one out
+    assert np.diff(times) == pytest.approx(CHAR)
+    assert times[-1] == pytest.approx((6 + 2 + 16) * CHAR)
+
+
+def test_step_replies_when_the_move_is_done():
+    fw = Firmware(World(pen=False))
+    line = b"@STEP 190,-300,120,0,0,0,0\r"
+    fw.receive(line, now=0.0)
+    expected = len(line) * CHAR + 300 * protocol.step_period(190) + CHAR
+    fw.advance(expected - 1e-6)
+    assert fw.take_output(expected - 1e-6) == b""
+    fw.advance(expected + 2 * CHAR)
+    assert fw.take_output(expected + 2 * CHAR) == b"1\r"
+    assert fw._tx == type(fw._tx)()  # nothing else
+
+
+def test_delay_spaces_the_reply_characters():
+    fw = Firmware(World())
+    fw.receive(b"@DELAY 10\r@READ\r", now=0.0)
+    fw.advance(10.0)
+    times = [t for t, _ in fw._tx][2:]  # after DELAY's own reply
+    assert np.diff(times) == pytest.approx(CHAR + 0.010)
+
+
+def test_commands_wait_for_the_move_before_them():
+    fw = Firmware(World(pen=False))
+    fw.receive(b"@STEP 245,100,0,0,0,0,0\r@READ\r", now=0.0)
+    fw.advance(0.1)  # mid-move: the @READ waits in the buffer
+    assert fw.take_output(0.1) == b""
+    fw.advance(1.0)
+    assert fw.take_output(1.0) == b"1\r1\r100,0,0,0,0,0,254\r"
+
+
+def test_stop_ends_a_coordinated_move_where_the_motors_are():
+    fw = Firmware(World(pen=False))
+    line = b"@STEP 200,400,-200,100,0,0,0\r"
+    fw.receive(line, now=0.0)
+    start = len(line) * CHAR
+    half = start + 200 * protocol.step_period(200)
+    fw.press("STOP", now=half)
+    fw.advance(half + 1)
+    assert fw.take_output(half + 1) == b"2\r"
+    assert fw.registers == [200, -100, 50, 0, 0, 0]  # all motors halfway: coordinated
+    assert np.array_equal(fw.world.motors, [200, -100, 50, 0, 0, 0])
+    assert fw.last_key == 7
+
+
+def test_stop_during_close_and_run():
+    for line in (b"@CLOSE\r", b"@RUN\r"):
+        fw = Firmware(World(pen=False))
+        fw.world.motors[5] = 371 * 2
+        fw.program[0] = protocol.pack_step(100, [500, 0, 0, 0, 0, 0])
+        fw.program[1] = protocol.pack_step(100, [0, 0, 0, 0, 0, 0])
+        fw.receive(line, now=0.0)
+        fw.press("STOP", now=0.5)
+        fw.advance(100.0)
+        assert fw.take_output(100.0) == b"2\r"
+        moved = fw.registers[0] if line == b"@RUN\r" else -fw.registers[5]
+        assert 0 < moved < 500
+
+
+# --- the world --------------------------------------------------------------------------
+
+
+def test_lost_steps_above_240_and_not_below():
+    for sp, loses in ((240, False), (245, True)):
+        sim = fast(pen=False, seed=3)
+        for _ in range(5):
+            talk(sim, f"@STEP {sp},800,-800,600,300,300,0", f"@STEP {sp},-800,800,-600,-300,-300,0")
+        assert sim.registers == [0] * 6
+        assert np.any(sim.true_steps != 0) == loses
+    quiet = fast(pen=False, lost_steps=False)
+    talk(quiet, "@STEP 245,800,-800,600,300,300,0")
+    assert list(quiet.true_steps) == quiet.registers
+
+
+def test_runs_repeat_with_a_seed():
+    def run(seed):
+        sim = fast(pen=False, seed=seed)
+        talk(sim, "@STEP 245,2000,-1500,900,300,300,0")
+        return sim.true_steps, sim.last_audio
+
+    (a, sound_a), (b, sound_b), (c, _) = run(7), run(7), run(8)
+    assert np.array_equal(a, b) and np.array_equal(sound_a, sound_b)
+    assert not np.array_equal(a, c)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(x**2)))
+
+
+def test_microphone_louder_and_noisier_when_fast():
+    levels = {}
+    spectra = {}
+    for sp in (190, 239, 240, 245):
+        sim = fast(pen=False, seed=sp)
+        talk(sim, f"@STEP {sp},1000,0,0,0,0,0")
+        audio = sim.last_audio
+        assert len(audio) == round(protocol.move_time(sp, [1000]) * SAMPLE_RATE)
+        levels[sp] = rms(audio)
+        spectra[sp] = np.abs(np.fft.rfft(audio))
+    assert levels[190] < levels[239] < 0.007 < levels[245]  # the thesis' bang-bang threshold
+    assert levels[240] < 0.007
+
+    def band(sp, lo, hi, how=np.mean):
+        f = np.fft.rfftfreq(2 * (len(spectra[sp]) - 1), 1 / SAMPLE_RATE)
+        return how(spectra[sp][(f > lo) & (f < hi)])
+
+    assert band(245, 1195, 1205, np.max) > 20 * band(240, 1195, 1205, np.max)  # the spike
+    assert band(245, 2000, 5000) > 3 * band(240, 2000, 5000)  # broadband noise
+
+
+def test_pen_touches_the_table_and_inks_its_path():
+    sim = fast(pose="Cal Pt", lost_steps=False)  # pen tip on the paper at (5, 0)
+    assert sim.world.touching() and not sim.world.touch_closed()
+    start = kinematics.named_pose_steps("Cal Pt")
+    # press down: the spring gives until the touch switch closes (input 1 goes low)
+    down = kinematics.cart_cmd([5, 0, 0.5, -90, 0, 0]) - start
+    below = np.rint((start - (start + down)) * 0.2).astype(int)  # 0.1 in below the paper
+    talk(sim, "@STEP 200," + ",".join(map(str, below)))
+    assert sim.world.pen_z() < -PEN_SWITCH_TRAVEL
+    assert protocol.parse_read(talk(sim, "@READ")[1]).inputs.closed(TOUCH_INPUT)
+    talk(sim, "@STEP 200," + ",".join(map(str, -below)))
+    # swing the base by 20 degrees: the ink is an arc of radius 5 in
+    sim.world.clear_ink()
+    talk(sim, "@STEP 200,393,0,0,0,0,0")
+    (stroke,) = sim.ink
+    radius = np.hypot(stroke[:, 0], stroke[:, 1])
+    assert radius == pytest.approx(5.0, abs=0.01)
+    angles = np.degrees(np.arctan2(stroke[-1, 1], stroke[-1, 0]))
+    assert angles == pytest.approx(20.0, abs=0.1)
+    # lift the pen: no more ink
+    up = kinematics.cart_cmd([5, 0, 1, -90, 0, 0]) - kinematics.cart_cmd([5, 0, 0, -90, 0, 0])
+    talk(sim, "@STEP 200," + ",".join(map(str, up)), "@STEP 200,-393,0,0,0,0,0")
+    assert len(sim.ink) == 1 and not sim.world.touching()
+
+
+def test_a_block_stops_the_fingers_and_moves_with_the_hand():
+    sim = fast(pen=False, lost_steps=False, pose="Cal Pt")
+    open_hand = kinematics.cart_cmd([5, 0, 0.5, -90, 0, 2]) - kinematics.named_pose_steps("Cal Pt")
+    talk(sim, "@STEP 200," + ",".join(map(str, open_hand)))
+    block = sim.place_block(1.25, 5.0, 0.0)
+    assert talk(sim, "@CLOSE", "@READ")[0] == "1"
+    width = (np.array(sim.true_steps)[5] - np.array(sim.true_steps)[2]) / 371
+    assert width == pytest.approx(1.25, abs=1 / 371)
+    assert sim.world.held is block
+    # lift 2 in and swing 30 degrees: the block goes along, then drops when the hand opens
+    lift = kinematics.cart_cmd(
+        [5 * math.cos(math.radians(30)), 5 * math.sin(math.radians(30)), 2.5, -90, 0, 1.25],
+    ) - kinematics.cart_cmd([5, 0, 0.5, -90, 0, 1.25])
+    talk(sim, "@STEP 200," + ",".join(map(str, lift)))
+    assert block.z == pytest.approx(2.5 - 1.25 / 2, abs=0.02)
+    talk(sim, "@STEP 200,0,0,0,0,0,200")
+    assert sim.world.held is None and block.z == 0.0
+    assert math.degrees(math.atan2(block.y, block.x)) == pytest.approx(30, abs=0.2)
+
+
+def test_a_block_lands_on_another():
+    sim = fast(pen=False)
+    low = sim.place_block(1.5, 5, 0)
+    high = sim.place_block(1.0, 5.2, 0.1)
+    assert high.z == low.top == 1.5
+
+
+# --- the URL handler -----------------------------------------------------------------------
+
+
+def test_url_options():
+    assert parse_url("teachmover://sim") == {}
+    assert parse_url("teachmover://sim/?seed=4&pen=0&baud=1200") == {
+        "seed": 4,
+        "pen": False,
+        "baud": 1200,
+    }
+    for bad, message in [
+        ("teachmover://sim?speed=1", "unknown option 'speed'"),
+        ("teachmover://sim?pen=yes", "option pen='yes'"),
+        ("teachmover://sim?timescale=fast", "option timescale='fast'"),
+    ]:
+        with pytest.raises(serial.SerialException, match=re.escape(message)):
+            parse_url(bad)
+    with pytest.raises(serial.SerialException, match="unknown pose 'Kitchen'"):
+        serial.serial_for_url("teachmover://sim?pose=Kitchen")
+    with pytest.raises(
+        serial.SerialException, match="runs at 9600 baud, this port is set to 19200"
+    ):
+        serial.serial_for_url("teachmover://sim", baudrate=19200)
+
+
+def test_url_handler_reads_with_timeouts():
+    assert "tmlib.sim" in serial.protocol_handler_packages
+    port = serial.serial_for_url(tmlib.sim.URL + "?timescale=1", timeout=0.2)
+    try:
+        assert port.read(1) == b""  # nothing asked, nothing comes: after the timeout
+        port.write(b"@READ\r")
+        assert port.read_until(b"\r") == b"1\r"
+        assert port.read_until(b"\r") == b"0,0,0,0,0,0,254\r"
+        port.write(b"@STEP 100,1000,0,0,0,0,0\r")
+        assert port.read(2) == b""  # a 7 s move: not done within 0.2 s
+        port.simulator.press("STOP")
+        port.timeout = 1
+        assert port.read(2) == b"2\r"
+        assert 0 < port.simulator.registers[0] < 1000
+    finally:
+        port.close()
+    with pytest.raises(serial.PortNotOpenError):
+        port.read(1)
+
+
+# --- the parser never breaks -------------------------------------------------------------
+
+WORDS = ["STEP", "READ", "CLOSE", "RESET", "SET", "ARM", "DELAY", "QWRITE", "QDUMP", "RUN"]
+junk = st.binary(max_size=120).map(lambda b: b.replace(b"\r", b""))
+
+
+def replies_to(data: bytes) -> list[bytes]:
+    fw = Firmware(World(pen=False))
+    fw.receive(data + b"\r", now=0.0)
+    fw.advance(math.inf)  # returns: the firmware never waits on itself
+    assert fw._job is None and not fw._lines
+    return fw.take_output(math.inf).split(b"\r")[:-1]
+
+
+def is_blank(data: bytes) -> bool:
+    # the firmware's own rules: backspaces edit, space/tab/LF around a line are ignored
+    text = bytearray()
+    for b in data:
+        if b in (8, 127):
+            if text:
+                text.pop()
+        else:
+            text.append(b)
+    return not bytes(text).strip(b" \t\n")
+
+
+@settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(junk)
+def test_random_bytes_are_syntax_errors(data):
+    assume(not any(w.encode() in data for w in WORDS))
+    assert replies_to(data) == ([] if is_blank(data) else [b"0"])
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.sampled_from(WORDS), junk.filter(lambda b: re.search(rb"[^0-9,+\- \t\n]", b)))
+def test_commands_with_junk_arguments_are_syntax_errors(word, args):
+    assume(not re.search(rb"[\x08\x7f]", args))  # a backspace could edit the junk away
+    if word == "ARM":
+        assume(len(args.strip(b" \t\n")) != 1)  # @ARM takes any one character
+    assert replies_to(b"@" + word.encode() + b" " + args) == [b"0"]

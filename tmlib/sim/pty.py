@@ -1,0 +1,150 @@
+"""The simulated Teachmover on a pseudo-terminal, for any serial program.
+
+``PtyServer`` opens a pseudo-terminal pair and serves a ``Simulator`` on its
+master side from a thread: whatever a program writes to the slave device
+(``server.device``, e.g. ``/dev/pts/3``) reaches the firmware, and each reply
+character is written back at the moment the line's baud rate says it arrives.
+The console script ``tmlib-sim`` runs one until Ctrl-C and prints the device
+on its first line, so pyserial's miniterm, picocom or screen can talk to the
+arm as the thesis did with HyperTerminal::
+
+    $ tmlib-sim --timescale 1
+    /dev/pts/3
+    $ python -m serial.tools.miniterm /dev/pts/3 9600 --eol CR --echo
+    @CLOSE
+    1
+
+>>> from tmlib.sim import Simulator
+>>> import serial
+>>> with PtyServer(Simulator(timescale=0)) as server:
+...     with serial.Serial(server.device, 9600, timeout=2) as port:
+...         _ = port.write(b"@RESET\\r")
+...         port.read_until(b"\\r")
+b'1\\r'
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import math
+import os
+import select
+import signal
+import sys
+import threading
+import tty
+
+from .simulator import Simulator
+
+
+class PtyServer:
+    """Serve ``simulator`` on a new pseudo-terminal; ``device`` is its path."""
+
+    def __init__(self, simulator: Simulator):
+        self.simulator = simulator
+        self._master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo, no CR -> LF: bytes pass as they are
+        os.set_blocking(self._master, False)
+        self.device = os.ttyname(self._slave)
+        self._wake_r, self._wake_w = os.pipe()
+        os.set_blocking(self._wake_w, False)
+        self._stop = False
+        simulator.add_listener(self._wake)
+        self._thread = threading.Thread(target=self._serve, name=f"tmlib-sim {self.device}")
+        self._thread.daemon = True
+        self._thread.start()
+
+    def _wake(self) -> None:
+        try:
+            os.write(self._wake_w, b"!")
+        except BlockingIOError:  # a wake-up is already pending
+            pass
+
+    def _serve(self) -> None:
+        sim = self.simulator
+        while not self._stop:
+            due = sim.take()
+            if due:
+                self._send(due)
+            wait = sim.wall_seconds_until_next_event()
+            ready, _, _ = select.select(
+                [self._master, self._wake_r], [], [], None if math.isinf(wait) else wait
+            )
+            if self._wake_r in ready:
+                os.read(self._wake_r, 4096)
+            if self._master in ready:
+                try:
+                    data = os.read(self._master, 4096)
+                except OSError as e:  # EIO: no program has the slave open (we keep it open)
+                    if e.errno != errno.EIO:
+                        raise
+                    data = b""
+                if data:
+                    sim.write(data)
+
+    def _send(self, data: bytes) -> None:
+        try:
+            os.write(self._master, data)
+        except BlockingIOError:
+            pass  # nobody reads and the buffer is full: a real line would drop them too
+
+    def close(self) -> None:
+        """Stop serving and close the pseudo-terminal."""
+        if self._stop:
+            return
+        self._stop = True
+        self._wake()
+        self._thread.join(timeout=5)
+        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
+            os.close(fd)
+
+    def __enter__(self) -> PtyServer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def main(argv=None) -> int:
+    """The ``tmlib-sim`` command: serve a simulated Teachmover on a pseudo-terminal."""
+    parser = argparse.ArgumentParser(
+        prog="tmlib-sim",
+        description="A simulated Microbot Teachmover on a pseudo-terminal. Prints the "
+        "device path on its first line; connect at 9600 8N1 and send @CLOSE<CR>.",
+    )
+    parser.add_argument("--timescale", type=float, default=1.0, help="wall s per model s")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    parser.add_argument("--pose", default="Home", help="named pose at power-on")
+    parser.add_argument("--no-lost-steps", action="store_true", help="motors never lose steps")
+    parser.add_argument("--no-pen", action="store_true", help="no touch-sensor pen in the hand")
+    parser.add_argument("--baud", type=int, default=9600, help="the line's baud rate")
+    args = parser.parse_args(argv)
+    try:
+        sim = Simulator(
+            timescale=args.timescale,
+            seed=args.seed,
+            pose=args.pose,
+            lost_steps=not args.no_lost_steps,
+            pen=not args.no_pen,
+            baud=args.baud,
+        )
+    except ValueError as e:
+        parser.error(str(e))
+    server = PtyServer(sim)
+    print(server.device, flush=True)
+    print(
+        f"Simulated Teachmover on {server.device} at {args.baud} baud, 8N1. Ctrl-C stops it.",
+        file=sys.stderr,
+        flush=True,
+    )
+    done = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: done.set())
+    done.wait()
+    server.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""A simulated Teachmover on the wall clock: the firmware and its world, shared by transports.
+
+``Simulator`` owns a ``Firmware`` (registers, parser, timing) and a ``World``
+(true motor positions, pen, blocks, microphone) and maps their model time to
+the wall clock: ``timescale`` wall seconds per model second (1 is real time,
+0.1 ten times faster, 0 as fast as the computer goes). Transports call
+``write`` with what the host sent and ``take`` for what has arrived back; both
+are thread-safe. Tests and widgets use the rest: ``press("STOP")``,
+``place_block``, ``ink``, ``last_audio``, ``true_steps``.
+
+>>> sim = Simulator(timescale=0, seed=1)
+>>> sim.write(b"@STEP 200,50,0,0,0,0,0\\r@READ\\r")
+>>> sim.take()
+b'1\\r1\\r50,0,0,0,0,0,254\\r'
+>>> round(sim.model_time, 4)   # 23 characters in, 50 x 4.25 ms, 2 + 19 characters out
+0.2583
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+
+from .firmware import Firmware
+from .world import Block, World
+
+
+class Simulator:
+    """A Teachmover that answers on the serial protocol (see the module docstring).
+
+    Options: ``timescale`` (see above), ``seed`` for every random draw,
+    ``lost_steps`` (motors lose half-steps above SP 240), ``pose`` where the arm
+    physically is at power-on (a named pose or six half-steps from Home, while
+    the registers read 0), ``pen`` (the touch-sensor pen is in the hand), and
+    the line's ``baud`` rate.
+    """
+
+    def __init__(self, *, timescale=1.0, seed=0, lost_steps=True, pose="Home", pen=True, baud=9600):
+        if not (isinstance(timescale, int | float) and timescale >= 0 and math.isfinite(timescale)):
+            raise ValueError(f"timescale must be a number >= 0, got {timescale!r}")
+        self.timescale = float(timescale)
+        self.baud = baud
+        self.world = World(start=pose, seed=seed, lost_steps=lost_steps, pen=pen)
+        self.firmware = Firmware(self.world, baud=baud)
+        self.lock = threading.Condition()
+        self._t0 = time.monotonic()
+        self._listeners = []  # called after anything that may bring output sooner
+
+    # --- time ------------------------------------------------------------------
+
+    def _now(self) -> float:
+        """Model time now, after running the firmware up to it (call with the lock held)."""
+        fw = self.firmware
+        if self.timescale == 0:
+            fw.advance(math.inf)
+            return fw.quiet_time()
+        now = (time.monotonic() - self._t0) / self.timescale
+        fw.advance(now)
+        return now
+
+    @property
+    def model_time(self) -> float:
+        """Seconds of model time since the simulator started."""
+        with self.lock:
+            return self._now()
+
+    def wall_seconds_until_next_event(self) -> float:
+        """Wall seconds until the firmware next has something to do (math.inf: nothing)."""
+        with self.lock:
+            now = self._now()
+            t = self.firmware.next_event()
+        if math.isinf(t):
+            return math.inf
+        return max(0.0, (t - now) * self.timescale)
+
+    def add_listener(self, wake) -> None:
+        """Call ``wake()`` whenever output may come sooner than scheduled (STOP, new input)."""
+        self._listeners.append(wake)
+
+    def _changed(self) -> None:
+        self.lock.notify_all()
+        for wake in self._listeners:
+            wake()
+
+    # --- the line -------------------------------------------------------------
+
+    def write(self, data: bytes) -> None:
+        """Bytes from the host."""
+        with self.lock:
+            self.firmware.receive(bytes(data), self._now())
+            self._changed()
+
+    def take(self, size: int | None = None) -> bytes:
+        """Reply bytes that have arrived by now (at most ``size``)."""
+        with self.lock:
+            return self.firmware.take_output(self._now(), size)
+
+    def waiting(self) -> int:
+        """How many reply bytes have arrived and not been taken."""
+        with self.lock:
+            return self.firmware.pending_output(self._now())
+
+    def read(self, size: int, timeout: float | None) -> bytes:
+        """Up to ``size`` reply bytes, waiting at most ``timeout`` wall seconds (None: forever)."""
+        deadline = math.inf if timeout is None else time.monotonic() + timeout
+        out = bytearray()
+        with self.lock:
+            while True:
+                out += self.take(size - len(out))
+                left = deadline - time.monotonic()
+                if len(out) >= size or left <= 0:
+                    return bytes(out)
+                wait = min(self.wall_seconds_until_next_event(), left)
+                self.lock.wait(None if math.isinf(wait) else wait)
+
+    # --- the outside world ----------------------------------------------------
+
+    def press(self, key: str) -> None:
+        """Press a Teach Control key now: ``"STOP"`` ends a running move with reply 2."""
+        with self.lock:
+            self.firmware.press(key, self._now())
+            self._changed()
+
+    def jog(self, motor: int, steps: int) -> None:
+        """Turn one motor by hand (``@SET`` must have handed over control)."""
+        with self.lock:
+            self.firmware.jog(motor, steps, self._now())
+
+    def set_input(self, bit: int, closed: bool) -> None:
+        """Close (or open) user input ``bit`` (2-7; 0 is the grip switch, 1 the pen's)."""
+        if not 0 <= bit <= 7:
+            raise ValueError(f"input bits are 0-7, got {bit}")
+        with self.lock:
+            mask = 1 << bit
+            fw = self.firmware
+            fw.user_inputs = (fw.user_inputs | mask) if closed else (fw.user_inputs & ~mask)
+
+    def place_block(self, width: float, x: float, y: float) -> Block:
+        """Put a cube of side ``width`` inches at (x, y), on the table or the block there."""
+        if not 0 < width <= 3:
+            raise ValueError(f"a block the hand can hold is 0-3 in wide, got {width}")
+        with self.lock:
+            below = [b.top for b in self.world.blocks if b.covers(x, y)]
+            block = Block(float(width), float(x), float(y), max(below, default=0.0))
+            self.world.blocks.append(block)
+            return block
+
+    @property
+    def blocks(self) -> list[Block]:
+        """The blocks in the world, where they are now."""
+        return self.world.blocks
+
+    @property
+    def registers(self) -> list[int]:
+        """The position registers (what ``@READ`` would say)."""
+        with self.lock:
+            self._now()
+            return list(self.firmware.registers)
+
+    @property
+    def true_steps(self) -> np.ndarray:
+        """Where the motors really are, half-steps from Home (lost steps included)."""
+        with self.lock:
+            self._now()
+            return self.world.motors.copy()
+
+    @property
+    def ink(self) -> list[np.ndarray]:
+        """The drawing so far: one (N, 2) array of pen-tip (x, y) inches per stroke."""
+        with self.lock:
+            self._now()
+            return self.world.ink
+
+    @property
+    def last_audio(self) -> np.ndarray:
+        """Microphone samples (11025 Hz) of the last ``@STEP``, ``@CLOSE`` or ``@RUN``."""
+        with self.lock:
+            self._now()
+            return self.world.last_audio
+
+    @property
+    def busy(self) -> bool:
+        """True while a motion command runs."""
+        with self.lock:
+            self._now()
+            return self.firmware._job is not None

@@ -1,0 +1,302 @@
+"""The simulated Teachmover's physical world: what the motors really do and what they touch.
+
+The firmware (``tmlib.sim.firmware``) counts half-steps in its registers; this
+module keeps the *true* motor positions, which differ from the registers once
+steps are lost, and everything that depends on where the arm really is:
+
+* **The table** is the plane z = 0 (inches, the kinematics' frame).
+* **The pen** of thesis Figure 3-3 sits in the hand with its tip at the finger
+  centre. It is spring-loaded: the tip touches the paper when the finger centre
+  is at or below the table top (within ``PEN_CONTACT``, one step of
+  resolution), and the touch switch closes once the spring is compressed by
+  ``PEN_SWITCH_TRAVEL``. The switch is user input ``TOUCH_INPUT`` (bit 1),
+  active low as in the thesis' decode.m. While the tip touches, its (x, y)
+  path is the ink (``World.ink``, one array per stroke).
+* **Blocks** are cubes of known width on the table. A block whose footprint
+  holds the finger centre, between its bottom and top, stops the fingers at its
+  width: ``@CLOSE`` ends there with the grip switch (input bit 0) closed, and
+  the block moves with the hand until the fingers open past it, then drops
+  onto whatever is below (the table or another block).
+* **Lost steps.** Above SP ``STABLE_SPEED`` the arm goes unstable (Chapter 7):
+  each half-step of each motor is lost with a probability that grows to
+  ``LOST_STEP_RATE`` at SP 245. A lost step is counted by the register but
+  not made by the motor.
+* **The microphone** (``World.last_audio``, ``SAMPLE_RATE`` = 11025 Hz as in
+  the thesis): during a move, a tone at the leading motor's step rate whose
+  level grows with the rate, a little room noise, and above ``STABLE_SPEED``
+  broadband noise and a 1200 Hz component that grow with the speed (thesis
+  Figures 7-9 and 7-10). The RMS is about 0.0045 at SP 239-240 and 0.008 at
+  245, so the thesis' bang-bang rule ``if RMS > .007: 239 else 245`` works.
+
+Every random draw comes from one seeded generator, so a run repeats.
+
+>>> w = World(start="Cal Pt", seed=1)
+>>> round(w.pen_z(), 3), w.touch_closed()
+(-0.003, False)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import arm, kinematics, protocol
+
+SAMPLE_RATE = 11025  #: Hz, the thesis' sound-card rate
+GRIP_INPUT = 0  #: input bit of the grip switch
+TOUCH_INPUT = 1  #: input bit of the pen's touch switch
+PEN_CONTACT = arm.RESOLUTION  #: inches: the tip touches the paper when z <= this
+PEN_SWITCH_TRAVEL = 0.05  #: inches of spring compression that close the touch switch
+STABLE_SPEED = 240  #: above this SP the arm is unstable: loud, and it loses steps
+LOST_STEP_RATE = 0.02  #: chance per half-step of losing it, at SP 245
+#: Microphone levels (RMS, sound-card units): the motor tone at SP 240, room
+#: noise, and the broadband noise and 1200 Hz spike at full instability (SP 245).
+TONE_RMS, ROOM_RMS, NOISE_RMS, SPIKE_RMS = 0.0045, 0.0008, 0.005, 0.004
+SPIKE_HZ = 1200.0
+_GRIP = arm.GRIP_STEPS_PER_INCH
+
+
+@dataclass
+class Block:
+    """A cube of side ``width`` inches, its bottom centre at (x, y, z)."""
+
+    width: float
+    x: float
+    y: float
+    z: float = 0.0
+
+    @property
+    def top(self) -> float:
+        """Height of its top face.
+
+        >>> Block(1.5, 5, 0).top
+        1.5
+        """
+        return self.z + self.width
+
+    def covers(self, x: float, y: float) -> bool:
+        """True if (x, y) is over its footprint.
+
+        >>> Block(1.0, 5, 0).covers(5.4, -0.4), Block(1.0, 5, 0).covers(5.6, 0)
+        (True, False)
+        """
+        h = self.width / 2
+        return abs(x - self.x) <= h and abs(y - self.y) <= h
+
+
+def instability(sp: int) -> float:
+    """0 at or below ``STABLE_SPEED``, rising to 1 at SP 245.
+
+    >>> instability(240), instability(245)
+    (0.0, 1.0)
+    """
+    return min(max((sp - STABLE_SPEED) / (arm.MAX_SPEED - STABLE_SPEED), 0.0), 1.0)
+
+
+class World:
+    """The arm's true motor positions and its surroundings (see the module docstring).
+
+    ``start`` is a named pose (``"Home"``, ``"Cal Pt"``, ``"Cal Pt--"``) or six
+    half-steps from Home: where the arm physically is at power-on.
+
+    >>> w = World(start="Cal Pt--", pen=False)
+    >>> w.motors
+    array([    0, -1191,  1176,   384,   384,  1176])
+    >>> w.input_byte(0)   # the hand is shut, so the grip switch (bit 0) is closed
+    254
+    """
+
+    def __init__(self, *, start="Home", seed=0, lost_steps=True, pen=True):
+        if isinstance(start, str):
+            start = kinematics.named_pose_steps(start)
+        self.motors = np.array(start, dtype=np.int64)  #: true half-steps from Home
+        self.rng = np.random.default_rng(seed)
+        self.lose_steps = bool(lost_steps)
+        self.pen = bool(pen)
+        self.blocks: list[Block] = []
+        self.held: Block | None = None
+        self.last_audio = np.zeros(0)  #: microphone samples of the last motion command
+        self.last_lost = np.zeros(6, dtype=np.int64)  #: half-steps lost in that command
+        self._strokes: list[list[tuple[float, float]]] = []
+        self._inking = False
+        self._audio: list[np.ndarray] = []
+
+    # --- where things are ------------------------------------------------------------
+
+    def pose(self) -> np.ndarray:
+        """Where the hand really is: ``cart_disp`` of the true motors.
+
+        >>> World(start="Cal Pt").pose().round(2) + 0
+        array([  5.,   0.,   0., -90.,   0.,   0.])
+        """
+        return kinematics.cart_disp(self.motors)
+
+    def pen_z(self) -> float:
+        """Height of the finger centre (the pen tip when the spring is relaxed), inches."""
+        return float(self.pose()[2])
+
+    def touching(self, z=None) -> bool:
+        """True if the pen tip touches the paper (and so inks).
+
+        >>> World(start="Cal Pt").touching(), World(start="Home").touching()
+        (True, False)
+        """
+        return self.pen and (self.pen_z() if z is None else z) <= PEN_CONTACT
+
+    def touch_closed(self) -> bool:
+        """True if the pen's spring is pressed far enough to close its touch switch."""
+        return self.pen and self.pen_z() <= -PEN_SWITCH_TRAVEL
+
+    def motor_opening(self) -> float:
+        """Finger opening the hand motor is at, inches ((J6 - J3) / 371)."""
+        return float(self.motors[5] - self.motors[2]) / _GRIP
+
+    def block_between_fingers(self) -> Block | None:
+        """The block the fingers would close on, if any."""
+        if self.held is not None:
+            return self.held
+        x, y, z = self.pose()[:3]
+        opening = self.motor_opening()
+        for b in self.blocks:
+            # a step's slack: @CLOSE's last half-step may go a fraction past the block
+            if b.covers(x, y) and b.z <= z <= b.top and opening >= b.width - 1 / _GRIP:
+                return b
+        return None
+
+    def contact_width(self) -> float:
+        """Opening at which the grip switch closes: a block's width, or 0 (fingers shut)."""
+        b = self.block_between_fingers()
+        return 0.0 if b is None else b.width
+
+    def grip_closed(self) -> bool:
+        """True if the grip switch is closed (the fingers press on something)."""
+        return self.motor_opening() <= self.contact_width() + 0.5 / _GRIP
+
+    def close_steps(self) -> int:
+        """Half-steps the hand motor must close until the grip switch closes.
+
+        >>> w = World(pen=False)
+        >>> w.motors[5] += 371          # open 1 inch
+        >>> w.close_steps()
+        371
+        >>> w.blocks.append(Block(0.75, *w.pose()[:2], z=w.pose()[2] - 0.3))
+        >>> w.close_steps()             # stops on the block
+        93
+        """
+        gap = self.motor_opening() - self.contact_width()
+        return max(0, math.ceil(round(gap * _GRIP, 6)))
+
+    def input_byte(self, user_closed: int) -> int:
+        """The input byte of ``@READ``: bits high unless closed (active low).
+
+        ``user_closed`` is a mask of user inputs closed from outside (a test or
+        a widget); the grip switch (bit 0) and the touch switch (bit 1) add theirs.
+        """
+        closed = user_closed
+        if self.grip_closed():
+            closed |= 1 << GRIP_INPUT
+        if self.touch_closed():
+            closed |= 1 << TOUCH_INPUT
+        return 255 & ~closed
+
+    @property
+    def ink(self) -> list[np.ndarray]:
+        """The pen's strokes on the paper: one (N, 2) array of (x, y) inches each."""
+        return [np.array(s) for s in self._strokes if s]
+
+    def clear_ink(self) -> None:
+        """Start on a fresh sheet of paper."""
+        self._strokes = []
+        self._inking = False
+
+    # --- moving ------------------------------------------------------------------------
+
+    def lost_steps(self, delta, sp: int) -> np.ndarray:
+        """How many of each motor's half-steps this move will lose (seeded draw)."""
+        u = instability(sp)
+        if not self.lose_steps or u == 0:
+            return np.zeros(6, dtype=np.int64)
+        return self.rng.binomial(np.abs(np.asarray(delta)), LOST_STEP_RATE * u * u)
+
+    def begin_command(self) -> None:
+        """A motion command starts: a fresh microphone recording."""
+        self._audio = []
+        self.last_lost = np.zeros(6, dtype=np.int64)
+
+    def end_command(self) -> None:
+        """The motion command is over: its recording becomes ``last_audio``."""
+        self.last_audio = np.concatenate(self._audio) if self._audio else np.zeros(0)
+
+    def move(self, delta, lost, sp: int, duration: float, rate: float, unstable=True) -> None:
+        """Turn the motors by ``delta`` half-steps of which ``lost`` were lost.
+
+        Inks the paper along the joint-interpolated path, records the sound of a
+        move of ``duration`` seconds whose leading motor steps at ``rate`` per
+        second, and carries or drops a held block.
+        """
+        delta = np.asarray(delta, dtype=np.int64)
+        lost = np.minimum(np.asarray(lost, dtype=np.int64), np.abs(delta))
+        true = delta - np.sign(delta) * lost
+        self.last_lost += lost
+        self._ink_along(true)
+        self.motors = self.motors + true
+        u = instability(sp) if unstable else 0.0
+        self._audio.append(self.sound(duration, rate, u))
+        self._carry()
+
+    def _ink_along(self, true) -> None:
+        if not self.pen:
+            return
+        n = int(np.clip(np.abs(true).max() // 2 + 2, 2, 400))
+        path = self.motors + np.outer(np.linspace(0.0, 1.0, n), true)
+        xyz = kinematics.cart_disp(path)[:, :3]
+        for x, y, z in xyz:
+            if z <= PEN_CONTACT:
+                if not self._inking:
+                    self._strokes.append([])
+                    self._inking = True
+                point = (float(x), float(y))
+                if not self._strokes[-1] or self._strokes[-1][-1] != point:
+                    self._strokes[-1].append(point)
+            else:
+                self._inking = False
+
+    def grab(self) -> None:
+        """After ``@CLOSE``: if the fingers closed on a block, it is now held."""
+        b = self.block_between_fingers()
+        if b is not None and self.grip_closed():
+            self.held = b
+
+    def _carry(self) -> None:
+        b = self.held
+        if b is None:
+            return
+        x, y, z = self.pose()[:3]
+        b.x, b.y = float(x), float(y)
+        if self.motor_opening() > b.width + 0.5 / _GRIP:  # the fingers let go: it drops
+            self.held = None
+            below = [o.top for o in self.blocks if o is not b and o.covers(x, y)]
+            b.z = max(below, default=0.0)
+        else:  # held between the finger pads, centred on them
+            b.z = float(z) - b.width / 2
+
+    def sound(self, duration: float, rate: float, u: float) -> np.ndarray:
+        """Microphone samples of a move: motor tone, room noise, and instability ``u``."""
+        n = int(round(duration * SAMPLE_RATE))
+        if n == 0:
+            return np.zeros(0)
+        t = np.arange(n) / SAMPLE_RATE
+        gain = self.rng.uniform(0.9, 1.1)  # no two runs sound quite the same
+        fast = 1.0 / protocol.step_period(STABLE_SPEED)
+        tone = np.sin(2 * np.pi * rate * t) + 0.5 * np.sin(4 * np.pi * rate * t)
+        tone *= TONE_RMS * (rate / fast) / math.sqrt(0.625)  # 0.625: that sum's mean square
+        noise = self.rng.normal(0.0, math.hypot(ROOM_RMS, NOISE_RMS * u), n)
+        spike = (
+            SPIKE_RMS
+            * u
+            * math.sqrt(2)
+            * np.sin(2 * np.pi * SPIKE_HZ * t + self.rng.uniform(0, 6.3))
+        )
+        return gain * (tone + noise + spike)
