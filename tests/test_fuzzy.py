@@ -347,7 +347,9 @@ def test_bad_input_gets_a_clear_error(controller):
         controller.next_speed(float("nan"), 240)
     with pytest.raises(ValueError, match="rms must be >= 0"):
         controller.next_speed(-0.001, 240)
-    with pytest.raises(ValueError, match="speed must be <= 245, got 300"):
+    with pytest.raises(
+        ValueError, match=r"speed must be <= 245 \(a Teachmover speed is 0..245\), got 300"
+    ):
         controller.next_speed(0.005, 300)
     with pytest.raises(ValueError, match="speed must be finite numbers"):
         controller.next_speed(0.005, float("inf"))

@@ -34,7 +34,26 @@ what it says and are tuned to reproduce Table 7-1):
 * output ``new_speed``: Mamdani on [235, 245], *slow* is 1 up to 243 and falls to 0
   at 245, *fast* rises from 0 at 243 to 1 at 245. Sugeno: *slow* = 239, *fast* = 245.
 * rules: 1. loud -> slow; 2. quiet -> fast; 3. speed slow -> fast, weight 0.5 (the
-  "performance enhancing" rule: it biases the speed upward).
+  "performance enhancing" rule: it biases the speed upward). A weight multiplies the
+  rule's firing strength, as in MATLAB.
+
+How Table 7-1 comes out (both controllers take ``ceil`` of their output, as the thesis'
+``ceil(evalfismex(...))``):
+
+* run 1, speed 239, RMS 0.0044: wholly quiet, so rule 2 alone (rule 3 adds more
+  *fast*): Sugeno 245, Mamdani 244.33 (the centroid of the *fast* ramp) -> 245.
+* run 2, speed 245, RMS 0.0078: loud 0.89, quiet 0.11, and 245 is not slow at all:
+  Sugeno 239 + 6 x 0.11 = 239.67, Mamdani 239.58 -> 240. This is the tight one: the
+  Sugeno output stays at or below 240 only if quiet(0.0078) <= 1/6, which is why the
+  ramp is narrow and ends just above 0.0078.
+* run 3, speed 240, RMS 0.0060: wholly quiet again (the ramp starts at 0.0062) -> 245.
+
+The tests check that a 0.0001 shift of any of the three RMS values changes nothing.
+
+Out-of-range input: an RMS above the top of its universe is clipped to it (it is just
+as loud; scikit-fuzzy clips too); a negative or NaN RMS, or a speed outside 0..245,
+raises ValueError saying which value was wrong. A rule always fires (*quiet* and
+*loud* add up to 1), so there is never an empty result.
 
 >>> for controller in (MamdaniSpeedController(), SugenoSpeedController()):
 ...     speed, speeds = INITIAL_SPEED, []
@@ -107,7 +126,8 @@ RULES = (
     Rule("speed", "slow", "fast", 0.5),  # bias the speed upward, with less weight
 )
 
-# The spectral controller's level input: roughness on [0, 1] instead of RMS.
+# The spectral controller's level input: roughness on [0, 1] instead of RMS. Its
+# terms keep the names quiet/loud (read: smooth/rough) so the same RULES apply.
 ROUGHNESS_UNIVERSE = (0.0, 1.0)
 ROUGHNESS_TERMS = {
     "quiet": ((0.05, 1.0), (0.15, 0.0)),
@@ -173,9 +193,8 @@ def power_spectrum(signal, fs=FS):
 class SpectralFeatures(NamedTuple):
     """The frequency-domain features of a run (all free of the overall loudness)."""
 
-    flatness: (
-        float  #: broadband noise: geometric over arithmetic mean power, 0 tonal .. ~0.56 noise
-    )
+    #: broadband noise: geometric over arithmetic mean power (0 for tones, ~0.56 for noise)
+    flatness: float
     band_1200: float  #: the share of the power in the 1200 Hz band (``BAND_1200``)
     roughness: float  #: their mean: the spectral controller's input
 
@@ -306,7 +325,7 @@ class UncontrolledController(SpeedController):
     """
 
     def __init__(self, speed, name=None):
-        self.speed = int(_check_speed_value(speed))
+        self.speed = round(_check_speed_value(speed))
         self.name = name or f"uncontrolled {self.speed}"
 
     def next_speed(self, observation, speed):
@@ -381,7 +400,7 @@ class GraduatedController(SpeedController):
         return int(min(max(wanted, self.lowest), self.highest))
 
 
-def _check_grid(values, what, low, high, clip_high):
+def _check_grid(values, what, low, high, clip_high, hint=""):
     """Validated float array: finite, not below ``low``; above ``high`` clipped or refused."""
     if values is None:
         raise TypeError(f"{what} must be a number or an array of numbers, got None")
@@ -393,10 +412,12 @@ def _check_grid(values, what, low, high, clip_high):
     if bad.any():
         raise ValueError(f"{what} must be finite numbers, got {float(x[bad].flat[0])!r}")
     if (x < low).any():
-        raise ValueError(f"{what} must be >= {low:g}, got {float(x[x < low].flat[0])!r}")
+        raise ValueError(f"{what} must be >= {low:g}{hint}, got {float(x[x < low].flat[0])!r}")
     if (x > high).any():
         if not clip_high:
-            raise ValueError(f"{what} must be <= {high:g}, got {float(x[x > high].flat[0])!r}")
+            raise ValueError(
+                f"{what} must be <= {high:g}{hint}, got {float(x[x > high].flat[0])!r}"
+            )
         x = np.minimum(x, high)
     return x
 
@@ -413,7 +434,8 @@ class _FuzzySpeedController(SpeedController):
         # there), so it is clipped, as scikit-fuzzy does; below 0, NaN or a speed the
         # arm cannot take is an error.
         level = _check_grid(level, self.level_name, 0.0, self.level_universe[1], clip_high=True)
-        speed = _check_grid(speed, "speed", 0.0, SPEED_UNIVERSE[1], clip_high=False)
+        hint = f" (a Teachmover speed is 0..{MAX_SPEED})"
+        speed = _check_grid(speed, "speed", 0.0, SPEED_UNIVERSE[1], clip_high=False, hint=hint)
         return np.broadcast_arrays(level, speed)
 
     def firing_strengths(self, level, speed):
