@@ -52,7 +52,6 @@ def _client(nb, cwd, timeout, **kwargs):
         timeout=timeout,
         kernel_name="python3",
         record_timing=False,
-        store_widget_state=False,
         resources={"metadata": {"path": str(cwd)}},
         **kwargs,
     )
@@ -297,7 +296,9 @@ def summary(res: dict) -> str:
 def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
     """Run an instructor's notebook and save it with its outputs, for nbval to check.
 
-    Saves nothing that changes from run to run: no cell timings, no widget state.
+    Saves nothing that changes from run to run: no cell timings, no widget state
+    (nbclient needs to keep widget state while it runs: an ``interact``'s output
+    widget fails without it, so it is dropped afterwards).
     Raises ``nbclient.exceptions.CellExecutionError`` (and leaves the file as it
     was) if a cell fails.
     """
