@@ -267,6 +267,15 @@ def test_uncontrolled_ignores_the_sound():
         UncontrolledController(300)
 
 
+def test_the_fixed_names_take_rms_and_speed_by_keyword():
+    for controller in (MamdaniSpeedController(), SugenoSpeedController()):
+        assert controller.next_speed(rms=0.0078, speed=245) == 240
+        surface = controller.surface(rms_grid=[0.0, 0.0078], speed_grid=[245.0])
+        assert surface.shape == (2, 1) and np.ceil(surface[1, 0]) == 240
+    assert BangBangController().next_speed(rms=0.0078, speed=245) == 239
+    assert GraduatedController().next_speed(rms=0.0078, speed=245) == 244
+
+
 def test_every_controller_has_the_common_interface():
     signal = 0.008 * np.sin(2 * np.pi * 300 * np.arange(FS // 4) / FS)
     controllers = [

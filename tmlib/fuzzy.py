@@ -353,13 +353,13 @@ class BangBangController(SpeedController):
         self.threshold = _check_level_value(threshold, "threshold")
         self.slow, self.fast = int(_check_speed_value(slow)), int(_check_speed_value(fast))
 
-    def next_speed(self, rms_level, speed):
+    def next_speed(self, rms, speed):
         """``slow`` after a run louder than the threshold, else ``fast``.
 
         >>> BangBangController().next_speed(0.0044, 239)
         245
         """
-        loud = _check_level_value(rms_level, "rms") > self.threshold
+        loud = _check_level_value(rms, "rms") > self.threshold
         _check_speed_value(speed)
         return self.slow if loud else self.fast
 
@@ -388,13 +388,13 @@ class GraduatedController(SpeedController):
         if self.lowest > self.highest:
             raise ValueError(f"lowest ({lowest}) must not be above highest ({highest})")
 
-    def next_speed(self, rms_level, speed):
+    def next_speed(self, rms, speed):
         """One step slower after a run at least ``large``, else one step faster.
 
         >>> GraduatedController().next_speed(0.007, 200)
         199
         """
-        loud = _check_level_value(rms_level, "rms") >= self.large
+        loud = _check_level_value(rms, "rms") >= self.large
         current = round(_check_speed_value(speed))
         wanted = current - self.step if loud else current + self.step
         return int(min(max(wanted, self.lowest), self.highest))
@@ -455,24 +455,24 @@ class _FuzzySpeedController(SpeedController):
     def evaluate(self, level, speed):  # pragma: no cover - overridden
         raise NotImplementedError
 
-    def next_speed(self, level, speed):
+    def next_speed(self, rms, speed):
         """The thesis' ``ceil`` of the fuzzy output, as an integer ``@STEP`` speed.
 
         >>> SugenoSpeedController().next_speed(0.0078, 245)
         240
         """
-        if np.ndim(level) != 0 or np.ndim(speed) != 0:
+        if np.ndim(rms) != 0 or np.ndim(speed) != 0:
             raise ValueError("next_speed takes one run (two numbers); use surface() for grids")
-        return _ceil_speed(self.evaluate(level, speed))
+        return _ceil_speed(self.evaluate(rms, speed))
 
-    def surface(self, level_grid, speed_grid):
-        """The raw (un-rounded) output over a grid: shape ``(len(level_grid), len(speed_grid))``.
+    def surface(self, rms_grid, speed_grid):
+        """The raw (un-rounded) output over a grid: shape ``(len(rms_grid), len(speed_grid))``.
 
         >>> SugenoSpeedController().surface([0.0, 0.02], [230, 245])
         array([[245., 245.],
                [241., 239.]])
         """
-        level_grid = np.asarray(level_grid, dtype=float)
+        level_grid = np.asarray(rms_grid, dtype=float)
         speed_grid = np.asarray(speed_grid, dtype=float)
         for grid, what in ((level_grid, f"{self.level_name}_grid"), (speed_grid, "speed_grid")):
             if grid.ndim != 1 or grid.size == 0:
@@ -717,7 +717,7 @@ class SpectralSpeedController(SugenoSpeedController):
         return roughness(signal, fs)
 
     def next_speed(self, observation, speed):
-        """The next speed from the roughness, or from the signal when given an array.
+        """The next speed from the roughness, or from the signal when given a 1-D array.
 
         >>> SpectralSpeedController().next_speed(0.10, 245)
         242
@@ -725,6 +725,15 @@ class SpectralSpeedController(SugenoSpeedController):
         if np.ndim(observation) == 1:
             observation = self.feature(observation)
         return super().next_speed(observation, speed)
+
+    def surface(self, roughness_grid, speed_grid):
+        """The raw output over a roughness x speed grid.
+
+        >>> SpectralSpeedController().surface([0.0, 1.0], [245])
+        array([[245.],
+               [239.]])
+        """
+        return super().surface(roughness_grid, speed_grid)
 
 
 # --- Plots (matplotlib is imported only here) -----------------------------------
