@@ -561,11 +561,14 @@ class MamdaniSpeedController(_FuzzySpeedController):
             result[name] = np.max(strengths[rows], axis=0)
         return result
 
-    def _aggregate(self, cuts, points):
-        """The aggregated output membership at ``points`` (broadcast against the cuts)."""
+    def _aggregate(self, cuts, points=None):
+        """The aggregated output membership at ``points`` (default: the sampled universe)."""
         total = 0.0
         for name, cut in cuts.items():
-            mf = np.interp(points, self.output_universe, self._term_mfs[name])
+            if points is None:
+                mf, cut = self._term_mfs[name][None, :], cut[:, None]
+            else:
+                mf = np.interp(points, self.output_universe, self._term_mfs[name])
             total = np.maximum(total, np.minimum(cut, mf))
         return total
 
@@ -602,7 +605,7 @@ class MamdaniSpeedController(_FuzzySpeedController):
         shape = np.shape(next(iter(cuts.values())))
         cuts = {name: np.reshape(cut, -1) for name, cut in cuts.items()}
         y = self.output_universe
-        grid_mu = self._aggregate({k: c[:, None] for k, c in cuts.items()}, y[None, :])
+        grid_mu = self._aggregate(cuts)
         moment = grid_mu @ self._moment_weights
         area = grid_mu @ self._area_weights
 
