@@ -1,0 +1,522 @@
+"""Path planning: strokes on the table -> ``@STEP`` waypoints within a tolerance.
+
+Between two waypoints the Teachmover's controller moves every motor at once,
+each linearly in half-steps, all finishing together (joint-interpolated
+motion, ``shared/teachmover-facts.md``). So between registers A and B the pen
+tip follows ``cart_disp(A + s (B - A))`` for s from 0 to 1: a curve, not the
+straight line from A's point to B's. ``plan_drawing`` picks waypoints so that
+this curve stays within ``tolerance`` of the intended line, with as few
+moves as it can:
+
+* every stroke is cut into candidate points ``spacing`` apart (its own points
+  are always among them, so corners stay sharp);
+* each candidate gets the integer registers the arm will really be given
+  (``nearest_registers``: of the 3**5 register vectors around ``cart_cmd``'s
+  rounding, the one that puts the pen nearest the point);
+* from the current waypoint, the next is the farthest candidate whose move
+  keeps the pen within ``tolerance`` of the stroke between them, measured
+  both ways (the pen's curve near the stroke, and the stroke near the
+  pen's curve), with the curve sampled densely and every candidate tested in
+  one vectorised ``cart_disp`` call (greedy longest step).
+
+The pen goes down and up straight, vertically, through ``clearance`` inches
+(planned the same way), and travels between strokes at that height, where
+the tolerance is half the clearance so it never comes nearer the paper than
+that. ``Move.kind`` says which a move is: ``"travel"`` (pen up, in the air),
+``"lower"`` (the pen going down onto the paper: a drawing job may replace
+these moves by the thesis' ``approach`` with the touch sensor), ``"draw"``
+(pen on the paper) and ``"lift"``.
+
+A plan is a list of moves, each the absolute motor registers ``[base,
+shoulder, elbow, right wrist, left wrist, grip]`` after it, so consecutive
+differences are the relative ``@STEP`` arguments (``Plan.relative_steps``).
+The grip motor keeps the opening (J6 - J3) the same in every move: the pen is
+held as it was when the plan started.
+
+>>> from tmlib.drawing import SHAPES, place
+>>> p = plan_drawing(place(SHAPES["square"], size=2))
+>>> p.counts()
+{'travel': 2, 'lower': 1, 'draw': 12, 'lift': 1}
+>>> p.deviation <= p.tolerance
+True
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import Unreachable, arm, cart_cmd, cart_disp, joints, kinematics
+from .strokes import LETTER, as_strokes, check_reachable, pen_poses, resample
+
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "DEFAULT_CLEARANCE",
+    "KINDS",
+    "nearest_registers",
+    "interpolate",
+    "waypoint_deviations",
+    "Move",
+    "Plan",
+    "plan_drawing",
+    "plot_plan",
+]
+
+#: The arm's resolution at the hand, rounded (the public figure is 0.011 in).
+DEFAULT_TOLERANCE = 0.01
+#: How far the pen is lifted above the paper between strokes (inches).
+DEFAULT_CLEARANCE = 0.5
+KINDS = ("travel", "lower", "draw", "lift")
+
+_SPACING = 0.05  # inches between candidate waypoints along a stroke
+_SAMPLES = 25  # points on the pen's curve per candidate move, while planning
+_CHECK_SAMPLES = 101  # ... and when a plan reports its deviation
+_BATCH = 48  # candidates tested in one vectorised call
+_OFFSETS = np.array(list(itertools.product((-1, 0, 1), repeat=5)), dtype=np.int64)
+
+
+# --- registers ------------------------------------------------------------------------
+
+
+def _in_ranges(steps):
+    """Which register vectors (..., 6) are inside every joint range of ``arm.JOINT_LIMITS``."""
+    q = joints.steps_to_angles(steps).reshape(-1, 6)
+    # kinematics' own range checks, so the ranges are written down in one place
+    problems = kinematics._limit_problems(*q.T)
+    bad = np.zeros(len(q), dtype=bool)
+    for mask, _ in problems:
+        bad |= mask
+    return ~bad.reshape(np.shape(steps)[:-1])
+
+
+def nearest_registers(poses, roll_frame="arm") -> np.ndarray:
+    """Integer registers that put the pen nearest each pose's point.
+
+    ``cart_cmd`` rounds each motor on its own, which can leave the pen up to
+    about 0.009 in from the point. Of the 3**5 = 243 register vectors within
+    one half-step of that rounding (base, shoulder, elbow and the two wrist
+    motors), this takes the one whose ``cart_disp`` (x, y, z) is nearest,
+    among those inside every joint range; the grip motor is set so the opening
+    J6 - J3 is the pose's grip, rounded. Raises ``Unreachable`` as
+    ``cart_cmd`` does.
+
+    >>> pose = [7.0, -1.4, 0, -90, 0, 0]
+    >>> cart_cmd(pose), nearest_registers(pose)
+    (array([-222, -532,  953,  384,  384,  953]), array([-222, -532,  952,  385,  385,  952]))
+    >>> def miss(steps):
+    ...     return round(float(np.linalg.norm(cart_disp(steps)[:3] - pose[:3])), 4)
+    >>> miss(cart_cmd(pose)), miss(nearest_registers(pose))
+    (0.0065, 0.0013)
+    """
+    poses = np.asarray(poses, dtype=float)
+    rounded = cart_cmd(poses, roll_frame).reshape(-1, 6)  # checks the poses, names a bad one
+    flat = poses.reshape(-1, 6)
+    grip = np.rint(flat[:, 5] * arm.GRIP_STEPS_PER_INCH).astype(np.int64)
+    cand = np.empty((len(flat), len(_OFFSETS), 6), dtype=np.int64)
+    cand[:, :, :5] = rounded[:, None, :5] + _OFFSETS[None]
+    cand[:, :, 5] = cand[:, :, 2] + grip[:, None]
+    where = cart_disp(cand.reshape(-1, 6))[:, :3].reshape(len(flat), len(_OFFSETS), 3)
+    miss = np.linalg.norm(where - flat[:, None, :3], axis=2)
+    miss[~_in_ranges(cand)] = np.inf
+    best = cand[np.arange(len(flat)), miss.argmin(axis=1)]
+    return best.reshape(poses.shape)
+
+
+def interpolate(registers, samples=_CHECK_SAMPLES) -> np.ndarray:
+    """Register vectors along each joint-interpolated move between consecutive rows.
+
+    Returns shape (moves, samples, 6), floats: move k from ``registers[k]``
+    to ``registers[k + 1]``, including both ends.
+
+    >>> interpolate([[0, 0, 0, 0, 0, 0], [10, 0, -4, 0, 0, 0]], samples=3)
+    array([[[ 0.,  0.,  0.,  0.,  0.,  0.],
+            [ 5.,  0., -2.,  0.,  0.,  0.],
+            [10.,  0., -4.,  0.,  0.,  0.]]])
+    """
+    r = np.asarray(registers, dtype=float)
+    if r.ndim != 2 or r.shape[1] != 6 or len(r) < 2:
+        raise ValueError(f"registers must be an (n >= 2, 6) array, got shape {r.shape}")
+    s = np.linspace(0.0, 1.0, samples)[None, :, None]
+    return r[:-1, None, :] + s * (r[1:] - r[:-1])[:, None, :]
+
+
+# --- distances ------------------------------------------------------------------------
+
+
+def _point_segment(p, a, b):
+    """Distance from points p to segments a-b (broadcast over leading axes)."""
+    ab = b - a
+    ap = p - a
+    den = np.einsum("...k,...k->...", ab, ab)
+    t = np.einsum("...k,...k->...", ap, ab) / np.where(den > 0, den, 1.0)
+    t = np.clip(t, 0.0, 1.0)
+    return np.linalg.norm(ap - t[..., None] * ab, axis=-1)
+
+
+def _hausdorff(curve, path):
+    """Two-way distance between a pen curve (S, 3) and a path polyline (T, 3)."""
+    if len(path) == 1:
+        return float(np.linalg.norm(curve - path[0], axis=1).max())
+    to_path = _point_segment(curve[:, None], path[None, :-1], path[None, 1:]).min(axis=1)
+    to_curve = _point_segment(path[:, None], curve[None, :-1], curve[None, 1:]).min(axis=1)
+    return float(max(to_path.max(), to_curve.max()))
+
+
+def waypoint_deviations(points, registers, waypoints, samples=_CHECK_SAMPLES) -> np.ndarray:
+    """How far the pen strays from a polyline on each move between waypoints (inches).
+
+    ``points`` is the intended polyline (n, 3), ``registers`` (n, 6) the
+    registers at its points, ``waypoints`` increasing indices into both (the
+    first and last normally 0 and n - 1). Move k goes joint-interpolated from
+    waypoint k to k + 1; its deviation is the larger of the farthest the pen's
+    curve gets from the polyline between them, and the farthest that piece of
+    polyline gets from the curve. All curves come from one ``cart_disp`` call.
+
+    >>> pts = np.array([[6.0, -1, 0], [6, 1, 0]])
+    >>> regs = nearest_registers(pen_poses(pts))
+    >>> waypoint_deviations(pts, regs, [0, 1]).round(3)   # one @STEP across 2 in
+    array([0.082])
+    """
+    points = np.asarray(points, dtype=float)
+    registers = np.asarray(registers)
+    w = np.asarray(waypoints, dtype=np.int64)
+    if len(points) != len(registers) or points.shape[-1] != 3:
+        raise ValueError("points must be (n, 3) and registers (n, 6), with the same n")
+    if len(w) < 2 or (np.diff(w) <= 0).any() or w[0] < 0 or w[-1] >= len(points):
+        raise ValueError(f"waypoints must be increasing indices into the points, got {w}")
+    curves = cart_disp(interpolate(registers[w], samples).reshape(-1, 6))[:, :3]
+    curves = curves.reshape(len(w) - 1, samples, 3)
+    return np.array([_hausdorff(curves[k], points[w[k] : w[k + 1] + 1]) for k in range(len(w) - 1)])
+
+
+def _deviation_batch(points, registers, i, js, samples=_SAMPLES):
+    """Deviations of the moves from waypoint i to each candidate j in js, at once."""
+    span = int(js.max()) - i  # segments of the polyline in play
+    a, b = points[i : i + span], points[i + 1 : i + span + 1]
+    s = np.linspace(0.0, 1.0, samples)[None, :, None]
+    start = registers[i].astype(float)
+    regs = start + s * (registers[js] - start)[:, None, :]  # (J, S, 6)
+    curve = cart_disp(regs.reshape(-1, 6))[:, :3].reshape(len(js), samples, 3)
+    length = (js - i)[:, None]  # segments of move j's piece of the polyline
+    # the pen's curve -> the piece of polyline
+    d = _point_segment(curve[:, :, None], a[None, None], b[None, None])  # (J, S, span)
+    d[np.broadcast_to(np.arange(span)[None, None] >= length[:, :, None], d.shape)] = np.inf
+    to_path = d.min(axis=2).max(axis=1)
+    # the piece of polyline -> the pen's curve
+    q = points[i : i + span + 1]
+    e = _point_segment(q[None, :, None], curve[:, None, :-1], curve[:, None, 1:]).min(axis=2)
+    e[np.arange(span + 1)[None] > length] = 0.0
+    return np.maximum(to_path, e.max(axis=1))
+
+
+def _greedy(points, registers, tol, what):
+    """Waypoint indices along a polyline, each the farthest that keeps within tol."""
+    n = len(points)
+    waypoints = [0]
+    i = 0
+    while i < n - 1:
+        best, lo = None, i + 1
+        while lo < n:
+            js = np.arange(lo, min(lo + _BATCH, n))
+            ok = _deviation_batch(points, registers, i, js) <= tol
+            if ok.any():
+                best = int(js[ok][-1])
+            if not ok[-min(8, len(ok)) :].any():
+                break  # the last few fail too: longer moves will not come back
+            lo = int(js[-1]) + 1
+        if best is None:
+            err = float(np.linalg.norm(cart_disp(registers[i + 1])[:3] - points[i + 1]))
+            raise Unreachable(
+                f"{what}: no move from ({_xyz(points[i])}) in stays within the tolerance "
+                f"{tol:g} in: at ({_xyz(points[i + 1])}) the nearest half-step registers "
+                f"already put the pen {err:.4f} in away (the arm's resolution is about "
+                f"{arm.RESOLUTION} in)"
+            )
+        waypoints.append(best)
+        i = best
+    return waypoints
+
+
+def _xyz(p):
+    return ", ".join(f"{c:.4g}" for c in p)
+
+
+# --- plans ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Move:
+    """One ``@STEP``: the absolute registers after it, and what the pen does on the way.
+
+    ``kind`` is one of ``KINDS``; ``stroke`` the index of the stroke the move
+    belongs to (None for the final park); ``deviation`` how far the pen strays
+    from the line it should follow in this move (inches; NaN for a move with
+    no line to follow: from the start pose and to the park pose).
+
+    >>> m = Move((0, -522, 1159, 384, 384, 1159), "draw", 0, 0.004)
+    >>> m.pen_down
+    True
+    """
+
+    registers: tuple[int, int, int, int, int, int]
+    kind: str
+    stroke: int | None
+    deviation: float
+
+    @property
+    def pen_down(self) -> bool:
+        """Is the pen on the paper during this move?"""
+        return self.kind == "draw"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A drawing as ``@STEP`` moves (see the module docstring).
+
+    ``start`` is the registers before the first move; ``moves`` the moves;
+    ``strokes`` the drawing as planned (inches, arm frame); the rest are the
+    settings it was planned with.
+    """
+
+    start: tuple[int, int, int, int, int, int]
+    moves: tuple[Move, ...]
+    strokes: tuple[np.ndarray, ...]
+    tolerance: float
+    clearance: float
+    roll: float
+    roll_frame: str
+    grip: float
+
+    def __len__(self):
+        return len(self.moves)
+
+    @property
+    def registers(self) -> np.ndarray:
+        """(moves, 6) integer registers after each move.
+
+        >>> from tmlib.drawing import place
+        >>> plan_drawing(place([[(0, 0), (1, 0)]], size=0.2)).registers[:2]
+        array([[  15, -606,  899,  383,  383,  899],
+               [  15, -523,  922,  383,  384,  922]])
+        """
+        return np.array([m.registers for m in self.moves], dtype=np.int64).reshape(-1, 6)
+
+    def relative_steps(self) -> np.ndarray:
+        """(moves, 6) relative half-steps: the arguments of each ``@STEP`` in turn.
+
+        >>> from tmlib.drawing import place
+        >>> p = plan_drawing(place([[(0, 0), (1, 0)]], size=0.2))
+        >>> p.relative_steps()[0]   # Cal Pt-- to 0.5 in above the line's start
+        array([  15,  585, -277,   -1,   -1, -277])
+        >>> bool((p.relative_steps().cumsum(axis=0) + p.start == p.registers).all())
+        True
+        """
+        r = np.vstack([np.asarray(self.start, dtype=np.int64)[None], self.registers])
+        return np.diff(r, axis=0)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kind of every move."""
+        return tuple(m.kind for m in self.moves)
+
+    @property
+    def pen_down(self) -> np.ndarray:
+        """Boolean (moves,): is the pen on the paper during each move?"""
+        return np.array([m.pen_down for m in self.moves], dtype=bool)
+
+    @property
+    def deviation(self) -> float:
+        """The worst deviation of the pen near the paper (draw, lower and lift), inches."""
+        devs = [m.deviation for m in self.moves if m.kind != "travel"]
+        return float(max(devs)) if devs else 0.0
+
+    def counts(self) -> dict[str, int]:
+        """How many moves of each kind."""
+        return {k: sum(m.kind == k for m in self.moves) for k in KINDS}
+
+    def trace(self, samples=21) -> np.ndarray:
+        """The pen tip along every move, (moves, samples, 3) inches (one cart_disp call)."""
+        r = np.vstack([np.asarray(self.start)[None], self.registers])
+        pts = cart_disp(interpolate(r, samples).reshape(-1, 6))[:, :3]
+        return pts.reshape(len(self.moves), samples, 3)
+
+
+def _pose_registers(pose, roll_frame):
+    if pose is None:
+        return None
+    if isinstance(pose, str):
+        return kinematics.named_pose_steps(pose, roll_frame=roll_frame)
+    r = np.asarray(pose)
+    if r.shape != (6,) or not np.issubdtype(r.dtype, np.integer):
+        raise ValueError(
+            f"a start or park pose is a name {arm.POSE_NAMES} or 6 integer registers, got {pose!r}"
+        )
+    return r.astype(np.int64)
+
+
+def _registers(points, roll, grip, roll_frame, what):
+    """nearest_registers for pen points (n, 3), an Unreachable naming the first bad one."""
+    poses = pen_poses(points, roll, grip)
+    try:
+        return nearest_registers(poses, roll_frame)
+    except Unreachable:
+        pass
+    for pose in poses:  # only on the way to an error
+        try:
+            cart_cmd(pose, roll_frame)
+        except Unreachable as err:
+            raise Unreachable(f"{what} at ({_xyz(pose[:3])}) in: {err}") from None
+    raise AssertionError("cart_cmd refused the block but no single row")  # pragma: no cover
+
+
+def _joint_move_problem(a, b, tol):
+    """Why a single joint move from a to b is unsafe (table, body), or None."""
+    q = joints.steps_to_angles(interpolate(np.array([a, b]), _CHECK_SAMPLES)[0])
+    pts = kinematics.joint_positions(q)[:, 3:]  # wrist and finger centre
+    low = pts[..., 2].min()
+    if low < -tol:
+        return f"it would take the hand down to z = {low:.3f} in, into the table"
+    radius = np.hypot(pts[..., 0], pts[..., 1])
+    near = (radius < arm.BODY_RADIUS) & (pts[..., 2] < arm.H)
+    if near.any():
+        return f"it would bring the hand {radius[near].min():.3f} in from the base axis"
+    return None
+
+
+def plan_drawing(
+    strokes,
+    *,
+    tolerance=DEFAULT_TOLERANCE,
+    clearance=DEFAULT_CLEARANCE,
+    roll=0.0,
+    roll_frame="arm",
+    grip=0.0,
+    start="Cal Pt--",
+    park="Cal Pt--",
+    spacing=_SPACING,
+) -> Plan:
+    """Plan a placed drawing (strokes in inches, arm frame; see ``place``) as moves.
+
+    The pen is straight down (pitch -90 deg) with the given ``roll`` (in
+    ``roll_frame``, 'arm' or 'cartesian', Figure 6-13) and ``grip`` opening
+    (inches; 0 is the hand closed, as at Cal Pt). The plan starts from the
+    registers of ``start`` (a named pose of Figure 6-16, or 6 integer
+    registers; None starts above the first stroke), travels ``clearance``
+    inches above the paper between strokes, and ends at ``park`` (None stays
+    above the last stroke). Every pen-down point is checked first: an
+    ``Unreachable`` names the first that is not, in ``cart_cmd``'s words.
+
+    >>> from tmlib.drawing import SHAPES, place
+    >>> p = plan_drawing(place(SHAPES["circle"]))
+    >>> p.counts()["draw"], p.deviation <= 0.01
+    (34, True)
+    >>> plan_drawing([[(5, 0), (14, 0)]])
+    Traceback (most recent call last):
+    ...
+    tmlib.kinematics.Unreachable: stroke 0, point 1 at (14, 0) in cannot be drawn:
+    pose [14, 0, 0, -90, 0, 0] is out of reach: its wrist would be 14.494 in from the
+    shoulder, and the arm reaches 14 in (2L)
+    """
+    strokes = as_strokes(strokes)
+    for name, value in (("tolerance", tolerance), ("clearance", clearance), ("spacing", spacing)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number of inches, got {value!r}")
+    check_reachable(
+        strokes, roll=roll, roll_frame=roll_frame, grip=grip, clearance=clearance, spacing=spacing
+    )
+    settings = (roll, grip, roll_frame)
+    moves: list[Move] = []
+
+    def follow(points, kind, stroke, tol, what):
+        """Moves along a polyline (its first point is where the pen already is)."""
+        dense, _ = resample(points, spacing)
+        regs = _registers(dense, *settings, what)
+        way = _greedy(dense, regs, tol, what)
+        devs = waypoint_deviations(dense, regs, way)
+        for j, dev in zip(way[1:], devs, strict=True):
+            moves.append(Move(tuple(int(v) for v in regs[j]), kind, stroke, float(dev)))
+        return regs[0]
+
+    def jump(a, b, stroke, what):
+        problem = _joint_move_problem(a, b, tolerance)
+        if problem:
+            raise Unreachable(f"{what}: {problem}")
+        moves.append(Move(tuple(int(v) for v in b), "travel", stroke, float("nan")))
+
+    start_regs = _pose_registers(start, roll_frame)
+    up = float(clearance)
+    previous = None  # the point above the last stroke's end
+    for k, s in enumerate(strokes):
+        above = np.array([*s[0], up])
+        on = np.array([*s[0], 0.0])
+        first = _registers(above[None], *settings, f"stroke {k}, above its start")[0]
+        if previous is None:
+            if start_regs is None:
+                start_regs = first
+            else:
+                jump(start_regs, first, k, f"the move from the start to above stroke {k}")
+        else:
+            follow(np.array([previous, above]), "travel", k, up / 2, f"travel to stroke {k}")
+        follow(np.array([above, on]), "lower", k, tolerance, f"lowering onto stroke {k}")
+        if len(s) > 1:
+            flat = np.column_stack([s, np.zeros(len(s))])
+            follow(flat, "draw", k, tolerance, f"stroke {k}")
+        previous = np.array([*s[-1], up])
+        follow(np.array([[*s[-1], 0.0], previous]), "lift", k, tolerance, f"lifting off {k}")
+    if park is not None:
+        park_regs = _pose_registers(park, roll_frame)
+        jump(np.asarray(moves[-1].registers), park_regs, None, "the move to the park pose")
+    return Plan(
+        start=tuple(int(v) for v in start_regs),
+        moves=tuple(moves),
+        strokes=tuple(strokes),
+        tolerance=float(tolerance),
+        clearance=up,
+        roll=float(roll),
+        roll_frame=roll_frame,
+        grip=float(grip),
+    )
+
+
+# --- plotting -------------------------------------------------------------------------
+
+
+def plot_plan(plan: Plan, ax=None, sheet=LETTER):
+    """Plot a plan on the table as seen from behind the arm. Returns the axes.
+
+    The pen's path on the paper is drawn solid, the travel in the air dashed,
+    and the waypoints of the drawing as dots; the vertical axis is x (away
+    from the base) and the horizontal y, growing to the left, so the picture
+    is upright. The sheet's outline and the base (a circle at the origin) are
+    drawn too.
+
+    >>> from tmlib.drawing import SHAPES, place
+    >>> ax = plot_plan(plan_drawing(place(SHAPES["square"], size=2)))
+    >>> ax.get_xlabel(), ax.get_ylabel()
+    ('y (in)', 'x (in)')
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 5))
+    if sheet is not None:
+        c = np.vstack([sheet.corners(), sheet.corners()[:1]])
+        ax.plot(c[:, 1], c[:, 0], color="0.7", lw=1)
+    ax.add_patch(plt.Circle((0, 0), arm.BODY_RADIUS, color="0.85"))
+    trace = plan.trace()
+    for move, pts in zip(plan.moves, trace, strict=True):
+        if move.pen_down:
+            ax.plot(pts[:, 1], pts[:, 0], color="k", lw=1.5)
+        elif move.kind == "travel":
+            ax.plot(pts[:, 1], pts[:, 0], color="tab:blue", lw=0.8, ls="--")
+    down = np.array([pts[-1] for m, pts in zip(plan.moves, trace, strict=True) if m.pen_down])
+    if len(down):
+        ax.plot(down[:, 1], down[:, 0], "o", color="tab:red", ms=2.5)
+    ax.set_aspect("equal")
+    ax.invert_xaxis()
+    ax.set_xlabel("y (in)")
+    ax.set_ylabel("x (in)")
+    ax.set_title(f"{plan.counts()['draw']} pen-down moves, {len(plan)} in all")
+    return ax
