@@ -322,6 +322,19 @@ def test_fast_run_has_broadband_noise_and_the_1200_hz_band():
     assert fast.band_1200 > 0.1 > 0.001 > slow.band_1200
 
 
+def test_roughness_needs_both_broadband_noise_and_the_1200_hz_band():
+    rng = np.random.default_rng(3)
+    t = np.arange(FS) / FS
+    room = 0.001 * rng.standard_normal(FS)  # a quiet arm in a noisy room
+    whistle = 0.01 * np.sin(2 * np.pi * 1200 * t)  # a clean tone in the band
+    assert spectral_features(room).flatness > 0.5  # broadband ...
+    assert roughness(room) < 0.05  # ... but not rough
+    assert spectral_features(whistle).band_1200 > 0.99  # in the band ...
+    assert roughness(whistle) < 0.01  # ... but not rough
+    assert roughness(room + 0.1 * whistle) > 0.15  # both: rough
+    assert SpectralSpeedController().next_speed(room, 239) == 245
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_spectral_feature_tells_slow_from_fast_at_any_gain(seed):
     slow, fast = synthetic_run("slow", 1.0, seed), synthetic_run("fast", 1.0, seed)

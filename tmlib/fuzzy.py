@@ -196,7 +196,9 @@ class SpectralFeatures(NamedTuple):
     #: broadband noise: geometric over arithmetic mean power (0 for tones, ~0.56 for noise)
     flatness: float
     band_1200: float  #: the share of the power in the 1200 Hz band (``BAND_1200``)
-    roughness: float  #: their mean: the spectral controller's input
+    #: the smaller of the two (a fuzzy AND: a shaking run shows both), the FFT
+    #: controller's input
+    roughness: float
 
 
 def spectral_features(signal, fs=FS):
@@ -224,15 +226,21 @@ def spectral_features(signal, fs=FS):
     flatness = float(np.exp(np.mean(np.log(power + floor))) / np.mean(power))
     low, high = BAND_1200
     band = float(power[(frequencies >= low) & (frequencies <= high)].sum() / total)
-    return SpectralFeatures(flatness, band, 0.5 * (flatness + band))
+    return SpectralFeatures(flatness, band, min(flatness, band))
 
 
 def roughness(signal, fs=FS):
-    """The spectral controller's input: mean of flatness and 1200 Hz band share, in [0, 1].
+    """The FFT controller's input, in [0, 1]: broadband noise AND the 1200 Hz band.
+
+    It is ``min(flatness, band_1200)``: room noise alone is broadband but puts only
+    ~4 % of its power in the 200 Hz wide band, a clean 1200 Hz tone is in the band but
+    not broadband; only the two together (Figure 7-10) read as rough.
 
     >>> rng = np.random.default_rng(0)
-    >>> round(roughness(rng.standard_normal(FS)), 1)
-    0.3
+    >>> t = np.arange(FS) / FS
+    >>> room, spike = rng.standard_normal(FS), np.sin(2 * np.pi * 1200 * t)
+    >>> [round(roughness(x), 2) for x in (room, spike, room + spike)]
+    [0.04, 0.0, 0.37]
     """
     return spectral_features(signal, fs).roughness
 
