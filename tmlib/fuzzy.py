@@ -221,8 +221,9 @@ def spectral_features(signal, fs=FS):
             "the microphone signal is silent (or too short) above "
             f"{LOWEST_FREQUENCY:g} Hz: no spectrum to judge"
         )
-    # Tiny floor so one exactly-zero bin does not make the geometric mean zero.
-    floor = total * 1e-300
+    # A floor 120 dB below the peak (finer than any sound card resolves), so one
+    # exactly-zero bin does not make the geometric mean zero; it scales with the gain.
+    floor = power.max() * 1e-12
     flatness = float(np.exp(np.mean(np.log(power + floor))) / np.mean(power))
     low, high = BAND_1200
     band = float(power[(frequencies >= low) & (frequencies <= high)].sum() / total)
