@@ -87,6 +87,8 @@ KEYS = {
     14: "RUN",
 }
 MAX_SPEED = arm.MAX_SPEED  #: the largest speed argument (SP), 245
+GRIP_INPUT = 0  #: input bit of the grip switch (built in)
+TOUCH_INPUT = 1  #: input bit the thesis' touch-sensor pen is wired to (Figure 3-3)
 PROGRAM_STEPS = 53  #: steps the controller's 1 KB RAM holds
 INT16 = (-32768, 32767)  #: the controller's registers are 16-bit two's complement
 MAX_DELAY = 255  #: the largest @DELAY argument (one byte)

@@ -45,8 +45,8 @@ import numpy as np
 from .. import arm, kinematics, protocol
 
 SAMPLE_RATE = 11025  #: Hz, the thesis' sound-card rate
-GRIP_INPUT = 0  #: input bit of the grip switch
-TOUCH_INPUT = 1  #: input bit of the pen's touch switch
+GRIP_INPUT = protocol.GRIP_INPUT  #: input bit of the grip switch (0)
+TOUCH_INPUT = protocol.TOUCH_INPUT  #: input bit of the pen's touch switch (1)
 PEN_CONTACT = arm.RESOLUTION  #: inches: the tip touches the paper when z <= this
 PEN_SWITCH_TRAVEL = 0.05  #: inches of spring compression that close the touch switch
 STABLE_SPEED = 240  #: above this SP the arm is unstable: loud, and it loses steps

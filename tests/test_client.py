@@ -1,0 +1,326 @@
+"""The client against the simulated arm through a real pseudo-terminal and real pyserial."""
+
+import contextlib
+import math
+import os
+import re
+import threading
+import time
+import tty
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tmlib import Teachmover, kinematics, protocol
+from tmlib.client import (
+    ApproachFailed,
+    BadReply,
+    CommandRefused,
+    ReplyTimeout,
+    Stopped,
+    TeachmoverError,
+    Unreachable,
+)
+from tmlib.sim import Simulator
+from tmlib.sim.pty import PtyServer
+from tmlib.sim.world import PEN_SWITCH_TRAVEL, TOUCH_INPUT
+
+CHAR = 10 / 9600
+
+
+@contextlib.contextmanager
+def arm_on_pty(pose="Home", timescale=0.0, **options):
+    """A Teachmover client on the device of a pty served by a simulator; yields both."""
+    sim = Simulator(timescale=timescale, pose=pose, **options)
+    with PtyServer(sim) as server, Teachmover(server.device, pose=pose) as arm:
+        assert arm.simulator is None  # to the client, a pty is a real serial port
+        yield arm, sim
+
+
+def bytes_received(sim):
+    return sim.firmware._rx_free  # when the last character from the host arrived
+
+
+# --- every command ---------------------------------------------------------------------
+
+
+def test_every_command_and_reply():
+    with arm_on_pty(pen=False, lost_steps=False) as (arm, sim):
+        assert arm.read().registers == (0,) * 6
+        arm.step([10, -20, 30, 0, 0, 40], speed=200, out=3)
+        assert arm.registers == (10, -20, 30, 0, 0, 40) == tuple(sim.registers)
+        assert sim.firmware.outputs == 3
+        arm.prel([-10, 20, -30, 0, 0, 331])
+        assert arm.read().registers == (0, 0, 0, 0, 0, 371)
+        assert arm.cart_disp()[5] == pytest.approx(1.0)
+        arm.close_hand()
+        assert arm.registers == (0,) * 6 and arm.read().inputs.closed(0)
+        arm.pabs(kinematics.cart_cmd([5, 0, 0, -90, 0, 0]))
+        assert arm.cart_disp() == pytest.approx([5, 0, 0, -90, 0, 0], abs=0.01)
+        arm.prel_cart([1, 2, 3, 0, 0, 0.5])
+        assert arm.cart_disp() == pytest.approx([6, 2, 3, -90, 0, 0.5], abs=0.01)
+        arm.reset("Cal Pt--")  # says: the arm stands at Cal Pt-- (it does not: it is where it is)
+        assert arm.read().registers == (0,) * 6 and arm.pose == "Cal Pt--"
+        assert arm.cart_disp() == pytest.approx([2, 0, 3, -90, 0, 0], abs=0.01)
+        arm.reset("Home")
+        arm.delay(2)
+        assert sim.firmware.delay == 2
+        arm.delay(0)
+        arm.set_recognition("Q")
+        assert arm.read().registers == (0,) * 6 and sim.firmware.rc == b"Q"
+        arm.set_recognition("@")
+
+
+def test_set_pendant_returns_when_rec_is_pressed():
+    with arm_on_pty(pen=False) as (arm, sim):
+
+        def teach():
+            while not sim.firmware.pendant:
+                time.sleep(0.01)
+            sim.jog(1, -100)
+            sim.press("REC")
+
+        helper = threading.Thread(target=teach)
+        helper.start()
+        arm.set_pendant(speed=100, timeout=10)
+        helper.join()
+        assert arm.registers == (0, -100, 0, 0, 0, 0)
+
+
+def test_stored_program():
+    with arm_on_pty(pen=False, lost_steps=False) as (arm, sim):
+        a = kinematics.cart_cmd([5, 0, 2, -90, 0, 1])
+        b = kinematics.cart_cmd([6, 1, 1, -90, 0, 1])
+        arm.qwrite(0, a, speed=220)
+        arm.qwrite(1, b, speed=200)
+        assert arm.qdump() == [(0, 1, 220, list(a)), (1, 1, 200, list(b))]
+        assert arm.steps.tolist() == [0] * 6  # writing a program moves nothing
+        arm.run_program()
+        assert np.array_equal(arm.steps, b) and sim.registers == list(b)
+        with pytest.raises(Unreachable, match="base"):
+            arm.qwrite(2, [3000, 0, 0, 0, 0, 0])
+
+
+def test_default_port_is_the_simulator():
+    with Teachmover() as arm:
+        assert arm.port_name == "teachmover://sim"
+        assert isinstance(arm.simulator, Simulator) and arm.simulator.timescale == 1
+        assert arm.read().registers == (0,) * 6
+        port = arm._port
+    assert not port.is_open  # the context manager closed it
+
+
+# --- timing ----------------------------------------------------------------------------
+
+
+def test_read_round_trip_takes_the_wire_time():
+    with arm_on_pty(timescale=1.0) as (arm, sim):
+        wire = protocol.wire_time(6 + 2 + len("0,0,0,0,0,0,254\r"))
+        times = []
+        for _ in range(5):
+            t = time.perf_counter()
+            arm.read()
+            times.append(time.perf_counter() - t)
+        assert min(times) >= wire * 0.999  # never faster than 9600 baud allows
+        assert max(times) < wire + 0.5  # and not absurdly slower
+
+
+def test_move_takes_the_speed_models_time():
+    with arm_on_pty(timescale=1.0, pen=False) as (arm, sim):
+        line = protocol.step_cmd(200, [150, 0, 0, 0, 0, -60])
+        expected = protocol.wire_time(len(line) + 2) + protocol.move_time(200, [150])
+        t = time.perf_counter()
+        arm.step([150, 0, 0, 0, 0, 60], speed=200)
+        elapsed = time.perf_counter() - t
+        assert expected * 0.999 <= elapsed < expected + 0.5
+
+
+def test_stop_in_the_middle_of_a_move():
+    with arm_on_pty(timescale=1.0, pen=False) as (arm, sim):
+        timer = threading.Timer(0.3, sim.press, ["STOP"])
+        timer.start()
+        t = time.perf_counter()
+        with pytest.raises(Stopped, match=r"'@STEP 240,600,-300,0,0,0,0' was stopped") as stop:
+            arm.step([600, -300, 0, 0, 0, 0], speed=240)  # 1.35 s
+        assert time.perf_counter() - t < 1.0  # the reply came when STOP was pressed
+        k = stop.value.registers
+        assert k == arm.registers == tuple(sim.registers)  # re-read: the client agrees
+        assert 0 < k[0] < 600
+        assert abs(2 * k[1] + k[0]) <= 2  # coordinated: the shoulder is as far along as the base
+        assert arm.read().inputs.key_name == "STOP"
+        arm.step([-k[0], -k[1], 0, 0, 0, 0])  # and it can carry on from there
+        assert arm.registers == (0,) * 6
+
+
+# --- the thesis' functions in the physical world -------------------------------------------
+
+
+def test_grip_measures_a_block():
+    with arm_on_pty(pose="Cal Pt", pen=False, lost_steps=False) as (arm, sim):
+        arm.prel_cart([0, 0, 0.5, 0, 0, 2.5])
+        block = sim.place_block(1.125, 5, 0)
+        width = arm.grip()
+        assert width == pytest.approx(1.125, abs=1 / 371)
+        assert sim.world.held is block
+        assert arm.registers[5] - arm.registers[2] == round(width * 371) - 32  # squeezed
+        assert arm.cart_disp()[5] == pytest.approx(width)  # the squeeze is not a position
+        arm.prel_cart([0, 3, 1, 0, 0, 0])  # carry it, still squeezed
+        assert block.y == pytest.approx(3, abs=0.01) and sim.world.held is block
+        arm.prel_cart([0, 0, -1, 0, 0, 0.5])  # put it down and let go
+        assert sim.world.held is None and block.z == 0.0
+
+
+def test_grip_with_nothing_in_the_hand():
+    with arm_on_pty(pose="Cal Pt", pen=False) as (arm, sim):
+        arm.prel_cart([0, 0, 1, 0, 0, 1])
+        assert arm.grip() == pytest.approx(0.0, abs=1 / 371)
+        arm.prel_cart([0, 0, 1, 0, 0, 0])  # the squeezed hand still moves
+        arm.prel_cart([0, 0, 0, 0, 0, 1])  # and opens an inch from where the fingers touch
+        assert arm.cart_disp()[5] == pytest.approx(1.0)
+        assert sim.world.motor_opening() == pytest.approx(1.0)
+
+
+def test_approach_finds_the_table():
+    with arm_on_pty(pose="Cal Pt", lost_steps=False) as (arm, sim):
+        arm.prel_cart([0.5, 0.5, 0.6, 0, 0, 0])
+        assert not sim.world.touching()
+        pose = arm.approach()
+        z = sim.world.pen_z()
+        assert -PEN_SWITCH_TRAVEL < z <= 0.011  # the tip on the paper, switch just open
+        assert pose[2] == pytest.approx(z, abs=0.005)
+        assert not arm.read().inputs.closed(TOUCH_INPUT)
+        # start pressed into the paper: it rises first, then finds it again
+        arm.prel_cart([0.5, 0, 0, 0, 0, 0])
+        arm._cart_move([0, 0, -0.15, 0, 0, 0], below_table=0.25)
+        assert arm.touching()
+        arm.approach(step=0.03)
+        assert -PEN_SWITCH_TRAVEL < sim.world.pen_z() <= 0.011
+        assert len(sim.ink) >= 1  # and it drew on the way
+
+
+def test_approach_without_a_pen_fails_clearly():
+    with arm_on_pty(pose="Cal Pt", pen=False) as (arm, sim):
+        arm.prel_cart([0, 0, 0.2, 0, 0, 0])
+        with pytest.raises(ApproachFailed, match="without closing its touch sensor"):
+            arm.approach(step=0.05)
+        assert arm.cart_disp()[2] >= -0.26
+
+
+def test_lost_steps_at_too_high_a_speed():
+    for speed, drifts in ((240, False), (245, True)):
+        with arm_on_pty(pose="Cal Pt--", pen=False, seed=11) as (arm, sim):
+            arm.speed = speed
+            for _ in range(3):
+                arm.prel_cart([4, 3, 0, 0, 0, 0])
+                arm.prel_cart([-4, -3, 0, 0, 0, 0])
+            assert arm.cart_disp() == pytest.approx([2, 0, 3, -90, 0, 0], abs=0.02)
+            truth = sim.world.pose()
+            drift = np.abs(truth[:3] - arm.cart_disp()[:3]).max()
+            assert (drift > 0.02) == drifts, drift
+            assert np.any(sim.true_steps != arm.steps) == drifts
+
+
+# --- errors ------------------------------------------------------------------------------
+
+
+def test_refused_command_names_it():
+    with arm_on_pty() as (arm, sim):
+        sim.firmware.rc = b"B"  # the arm was re-addressed behind the client's back
+        with pytest.raises(CommandRefused, match=r"refused '@READ' \(reply 0: syntax error\)") as e:
+            arm.read()
+        assert e.value.command == "@READ" and isinstance(e.value, TeachmoverError)
+
+
+def test_silent_port_times_out_naming_command_and_port():
+    master, slave = os.openpty()
+    try:
+        device = os.ttyname(slave)
+        t = time.perf_counter()
+        with pytest.raises(ReplyTimeout, match=re.escape(f"no reply to '@READ' on {device}")):
+            Teachmover(device, timeout=0.3)
+        assert 0.3 <= time.perf_counter() - t < 2
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_garbled_reply():
+    master, slave = os.openpty()
+    tty.setraw(slave)
+
+    def answer():
+        os.read(master, 100)
+        os.write(master, b"OK\r")
+
+    helper = threading.Thread(target=answer)
+    helper.start()
+    try:
+        with pytest.raises(BadReply, match=r"a status reply is 0, 1 or 2, got 'OK'.*'@READ'"):
+            Teachmover(os.ttyname(slave), timeout=1)
+    finally:
+        helper.join()
+        os.close(master)
+        os.close(slave)
+
+
+def test_bad_targets_are_refused_before_any_byte_is_sent():
+    with arm_on_pty(pose="Cal Pt") as (arm, sim):
+        sent = bytes_received(sim)
+        with pytest.raises(Unreachable, match="needs the base at 101.8 deg, past its range"):
+            arm.prel([2000, 0, 0, 0, 0, 0])
+        with pytest.raises(Unreachable, match="puts the hand in the table"):
+            arm.prel_cart([0, 0, -1, 0, 0, 0])
+        with pytest.raises(Unreachable, match="out of reach"):
+            arm.prel_cart([20, 0, 0, 0, 0, 0])
+        with pytest.raises(Unreachable, match="grip"):
+            arm.pabs(kinematics.named_pose_steps("Cal Pt--") + [0, 0, 0, 0, 0, -50])
+        with pytest.raises(protocol.ProtocolError, match="must be an integer"):
+            arm.prel([0.5, 0, 0, 0, 0, 0])
+        with pytest.raises(protocol.ProtocolError, match="between 0 and 245"):
+            arm.step([1, 0, 0, 0, 0, 0], speed=250)
+        with pytest.raises(protocol.ProtocolError, match="between 0 and 245"):
+            arm.speed = 300
+        with pytest.raises(ValueError, match="6 finite numbers"):
+            arm.prel_cart([0, 0, math.nan, 0, 0, 0])
+        with pytest.raises(ValueError, match="unknown pose"):
+            arm.reset("Kitchen")
+        assert bytes_received(sim) == sent  # not one character reached the arm
+        assert arm.registers == (0,) * 6
+
+
+# --- the range check the client shares with the kinematics ---------------------------------
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(2.5, 14),
+    st.floats(-80, 80),
+    st.floats(0, 8),
+    st.floats(-90, 0),
+    st.floats(-180, 180),
+    st.floats(0, 3),
+)
+def test_check_steps_accepts_what_cart_cmd_gives(r, phi, z, pitch, roll, grip):
+    pose = [r * math.cos(math.radians(phi)), r * math.sin(math.radians(phi)), z, pitch, roll, grip]
+    try:
+        steps = kinematics.cart_cmd(pose)
+    except Unreachable:
+        return
+    kinematics.check_steps(steps)
+
+
+@pytest.mark.parametrize(
+    "delta, joint",
+    [
+        ([1900, 0, 0, 0, 0, 0], "base"),
+        ([0, -2300, -2300, 0, 0, -2300], "shoulder"),
+        ([0, 0, 0, 0, 0, 1200], "grip"),
+        ([0, 0, 0, 1700, -1700, 0], "roll"),
+    ],
+)
+def test_check_steps_names_the_joint(delta, joint):
+    home = kinematics.named_pose_steps("Cal Pt--")
+    with pytest.raises(Unreachable, match=f"needs the {joint} at"):
+        kinematics.check_steps(home + delta)
