@@ -1,0 +1,576 @@
+"""Drawing (Chapter 6): shapes, points files, units, placement, reachability, planning.
+
+The planning tests do not trust the planner's own measure of its deviation:
+they sample every move's joint-interpolated path afresh and measure it against
+the strokes with their own distance function.
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tmlib import Unreachable, arm, cart_cmd, cart_disp, joints, kinematics
+from tmlib.drawing import (
+    DEFAULT_CENTER,
+    DEFAULT_SIZE,
+    LETTER,
+    MENU,
+    PALM_TREE_POINTS,
+    SHAPES,
+    as_strokes,
+    bounding_box,
+    check_reachable,
+    connect_the_dots,
+    fit_unit_box,
+    interpolate,
+    nearest_registers,
+    parse_points,
+    pen_poses,
+    place,
+    plan_drawing,
+    plot_plan,
+    plot_strokes,
+    read_points,
+    resample,
+    to_inches,
+    waypoint_deviations,
+)
+
+TOL = 0.01
+
+
+# --- independent geometry for the checks ------------------------------------------------
+
+
+def distance_to_polyline(points, polyline):
+    """Distance from each point (n, d) to a polyline (m, d), brute force."""
+    points = np.asarray(points, dtype=float)
+    poly = np.asarray(polyline, dtype=float)
+    if len(poly) == 1:
+        return np.linalg.norm(points - poly[0], axis=1)
+    best = np.full(len(points), np.inf)
+    for a, b in zip(poly[:-1], poly[1:], strict=True):
+        ab = b - a
+        t = np.zeros(len(points))
+        if ab @ ab > 0:
+            t = np.clip((points - a) @ ab / (ab @ ab), 0, 1)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
+    return best
+
+
+def pen_path(start, end, n=200):
+    """The pen tip along one joint-interpolated move, computed here, not by the planner."""
+    s = np.linspace(0, 1, n)[:, None]
+    regs = np.asarray(start, float) + s * (np.asarray(end, float) - np.asarray(start, float))
+    return cart_disp(regs)[:, :3]
+
+
+def joint_range_problems(regs):
+    """The names of the ranges a set of register vectors (n, 6) leaves, by the arm's table."""
+    t1, t2, t3, p, r, g = joints.steps_to_angles(regs).T
+    values = {
+        "base": t1,
+        "shoulder": t2,
+        "elbow": t3,
+        "elbow bend": t3 - t2,
+        "pitch": p - t3,
+        "roll": r,
+        "grip": g,
+    }
+    eps = 1e-9
+    return [
+        name
+        for name, v in values.items()
+        if ((v < arm.JOINT_LIMITS[name][0] - eps) | (v > arm.JOINT_LIMITS[name][1] + eps)).any()
+    ]
+
+
+@pytest.fixture(scope="module")
+def plans():
+    return {name: plan_drawing(place(SHAPES[name])) for name in MENU}
+
+
+def moves_with_starts(plan):
+    starts = [np.array(plan.start)] + [np.array(m.registers) for m in plan.moves[:-1]]
+    return list(zip(starts, plan.moves, strict=True))
+
+
+# --- shapes --------------------------------------------------------------------------
+
+
+def test_the_menu_of_figure_6_1_has_every_picture():
+    assert MENU == ("circle", "square", "fish", "heart", "house", "palm tree")
+    assert set(SHAPES) == set(MENU)
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_every_shape_fills_a_unit_box_and_cannot_be_changed_by_accident(name):
+    u0, v0, u1, v1 = bounding_box(SHAPES[name])
+    assert (u0, v0) == (0, 0)
+    assert max(u1, v1) == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        SHAPES[name][0][0, 0] = 5.0
+
+
+@pytest.mark.parametrize("name", ["circle", "square", "heart"])
+def test_outlines_are_closed(name):
+    (stroke,) = SHAPES[name]
+    assert np.allclose(stroke[0], stroke[-1])
+
+
+def test_the_fish_has_a_closed_body_with_a_tail_and_a_round_eye_inside_it():
+    body, eye = SHAPES["fish"]
+    assert np.allclose(body[0], body[-1]) and np.allclose(eye[0], eye[-1])
+    # the tail: the body reaches the right edge of the box, with a vertical tail end
+    right = body[np.isclose(body[:, 0], 1.0)]
+    assert len(right) == 2 and abs(right[0, 1] - right[1, 1]) > 0.3
+    # the eye is a small circle inside the body's outline, near the nose
+    centre = eye[:-1].mean(axis=0)  # the last point repeats the first
+    radii = np.linalg.norm(eye - centre, axis=1)
+    assert radii.std() < 1e-3 and radii.mean() < 0.05
+    assert centre[0] < 0.4 and body[:, 1].min() < centre[1] < body[:, 1].max()
+
+
+def test_the_heart_is_symmetric_with_a_point_at_the_bottom():
+    (h,) = SHAPES["heart"]
+    mirrored = np.column_stack([1 - h[:, 0], h[:, 1]])
+    # every point's mirror image lies on the heart's outline
+    assert distance_to_polyline(mirrored, h).max() < 1e-3
+    bottom = h[h[:, 1].argmin()]
+    assert bottom[0] == pytest.approx(0.5, abs=1e-3) and bottom[1] == 0
+
+
+def test_the_house_has_walls_a_roof_on_them_and_a_door_on_the_ground():
+    walls, roof, door = SHAPES["house"]
+    assert np.allclose(walls[0], walls[-1])
+    assert roof[:, 1].max() == pytest.approx(1.0) and roof[:, 1].min() == walls[:, 1].max()
+    assert door[:, 1].min() == 0 and door[:, 0].min() > 0 and door[:, 0].max() < 1
+
+
+def test_the_palm_tree_is_its_points_file():
+    assert all(
+        np.array_equal(a, b)
+        for a, b in zip(
+            SHAPES["palm tree"], fit_unit_box(parse_points(PALM_TREE_POINTS)), strict=True
+        )
+    )
+    dots = [s for s in SHAPES["palm tree"] if len(s) == 1]
+    assert len(dots) == 2  # the coconuts
+
+
+# --- points files and connect-the-dots ---------------------------------------------------
+
+
+def test_points_file_separators_pen_ups_comments_and_header():
+    text = "x, y\n# a comment does not lift the pen\n0, 0\n# nor this\n1 0\n1\t1\n"
+    text += "\nUP\n5,5\nup\n6, 6\n"
+    strokes = parse_points(text)
+    assert [s.tolist() for s in strokes] == [[[0, 0], [1, 0], [1, 1]], [[5, 5]], [[6, 6]]]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("0, 0\n1, 2, 3\n", "line 2: expected 'x, y' (two numbers), got '1, 2, 3'"),
+        ("0, 0\nx, y\n", "line 2: expected 'x, y'"),  # a header only on the first line
+        ("0, 0\n1, nan\n", "line 2: the point (1.0, nan) is not finite"),
+        ("# nothing\n\nup\n", "the points file has no points"),
+    ],
+)
+def test_a_bad_points_file_says_which_line(text, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        parse_points(text)
+
+
+coords = st.floats(-100, 100, allow_nan=False).map(lambda v: round(v, 3))
+drawings = st.lists(
+    st.lists(st.tuples(coords, coords), min_size=1, max_size=6), min_size=1, max_size=5
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(drawings)
+def test_a_drawing_survives_a_points_file_round_trip(strokes):
+    text = "\nup\n".join("\n".join(f"{x}, {y}" for x, y in s) for s in strokes)
+    back = parse_points(text)
+    assert [b.tolist() for b in back] == [[list(p) for p in s] for s in strokes]
+
+
+def test_read_points_reads_a_file(tmp_path):
+    path = tmp_path / "tree.txt"
+    path.write_text(PALM_TREE_POINTS)
+    assert len(read_points(path)) == len(SHAPES["palm tree"])
+
+
+def test_connect_the_dots_lifts_at_none_and_closes_on_request():
+    strokes = connect_the_dots([(0, 0), (1, 0), (1, 1), None, None, (3, 3), None])
+    assert [len(s) for s in strokes] == [3, 1]
+    closed = connect_the_dots([(0, 0), (1, 0), (1, 1), None, (3, 3)], close=True)
+    assert [len(s) for s in closed] == [4, 1]  # a single dot is not "closed" onto itself
+    with pytest.raises(ValueError, match="at least one point"):
+        connect_the_dots([None])
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ([], "at least one stroke"),
+        ([(0, 0), (1, 1)], "stroke 0 has shape"),
+        ([[(0, 0)], [(0, 0, 0)]], r"stroke 1 has shape \(1, 3\)"),
+        ([[(0, 0), (1, math.inf)]], "stroke 0, point 1 is not finite"),
+        ([[("a", 0)]], "stroke 0 is not a list of"),
+        (5, "a drawing is a list of strokes, not int"),
+    ],
+)
+def test_as_strokes_says_what_is_wrong(bad, message):
+    with pytest.raises(ValueError, match=message):
+        as_strokes(bad)
+
+
+def test_resample_keeps_every_point_and_bounds_the_spacing():
+    stroke = np.array([(0, 0), (1, 0), (1, 0), (1, 0.33), (-2, 4)])
+    pts, index = resample(stroke, 0.1)
+    assert np.array_equal(pts[index], stroke)
+    gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    assert gaps.max() <= 0.1 + 1e-12
+
+
+# --- units and placement ------------------------------------------------------------------
+
+
+def test_units_of_figure_6_12():
+    assert to_inches(25.4, "mm") == 1.0 and to_inches(3, "inches") == 3.0
+    assert to_inches(254, "Millimetres") == 10.0
+    with pytest.raises(ValueError, match="units must be 'in' or 'mm', not 'cm'"):
+        to_inches(1, "cm")
+
+
+def test_place_scales_centres_and_orients_the_page_as_seen_from_behind_the_arm():
+    arrow = [[(0, 0), (0, 2)], [(0, 0), (1, 0)]]  # page up, then page right
+    up, right = place(arrow, center=(7, 1), size=4)
+    assert up[1] - up[0] == pytest.approx([4, 0])  # page up -> +x, away from the base
+    assert right[1] - right[0] == pytest.approx([0, -2])  # page right -> -y
+    x0, y0, x1, y1 = bounding_box([up, right])
+    assert ((x0 + x1) / 2, (y0 + y1) / 2) == pytest.approx((7, 1))
+    # a quarter turn counterclockwise, seen from above, points the page's right at +x
+    _, right = place(arrow, center=(7, 1), size=4, rotation=90)
+    assert right[1] - right[0] == pytest.approx([2, 0])
+
+
+def test_place_defaults_and_millimetres_agree_with_inches():
+    shape = SHAPES["heart"]
+    default = place(shape)
+    x0, y0, x1, y1 = bounding_box(default)
+    assert max(x1 - x0, y1 - y0) == pytest.approx(DEFAULT_SIZE)
+    assert ((x0 + x1) / 2, (y0 + y1) / 2) == pytest.approx(DEFAULT_CENTER)
+    in_mm = place(shape, center=(190.5, 25.4), size=76.2, units="mm")
+    in_in = place(shape, center=(7.5, 1.0), size=3.0)
+    assert all(np.allclose(a, b) for a, b in zip(in_mm, in_in, strict=True))
+
+
+def test_scale_one_keeps_a_drawing_made_in_millimetres():
+    ticks = [[(0, 0), (50.8, 0)], [(0, 25.4)]]
+    line, dot = place(ticks, scale=1, units="mm")
+    assert np.linalg.norm(line[1] - line[0]) == pytest.approx(2.0)
+    assert np.linalg.norm(dot[0] - line[0]) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="give size or scale, not both"):
+        place(ticks, size=2, scale=1)
+    with pytest.raises(ValueError, match="single point"):
+        place([[(1, 1)]], size=2)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-180, 180), st.floats(0.5, 4.0))
+def test_placing_keeps_the_shape_only_scaling_it(rotation, size):
+    page = SHAPES["fish"]  # its unit box is 1 wide
+    placed = place(page, size=size, rotation=rotation)
+    a, b = np.vstack(page), np.vstack(placed)
+    before = np.linalg.norm(a[:, None] - a[None], axis=2)
+    after = np.linalg.norm(b[:, None] - b[None], axis=2)
+    assert np.allclose(after, size * before)
+
+
+def test_a_drawing_off_the_sheet_names_its_first_point():
+    with pytest.raises(ValueError, match=r"stroke 0, point 1 lands at \(11, 0\) in, off the"):
+        place([[(0, 0), (0, 1)]], center=(9.5, 0), size=3)
+    assert place([[(0, 0), (0, 1)]], center=(9.5, 0), size=3, sheet=None)[0][1, 0] == 11
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_every_picture_at_the_default_placement_is_on_the_sheet(name):
+    for s in place(SHAPES[name]):
+        assert LETTER.contains(s, margin=1.0).all()
+
+
+def test_the_whole_letter_sheet_is_reachable_pen_down_and_lifted():
+    x0, x1 = LETTER.x_near, LETTER.x_near + LETTER.depth
+    xs, ys = np.meshgrid(np.linspace(x0, x1, 35), np.linspace(-5.5, 5.5, 45))
+    dots = [[p] for p in np.column_stack([xs.ravel(), ys.ravel()])]
+    steps = check_reachable(dots, clearance=0.5)
+    assert len(steps) == len(dots)
+    # ... and Cal Pt, where the registers are reset, is on it
+    assert LETTER.contains([arm.CAL_PT[:2]]).all()
+
+
+# --- reachability --------------------------------------------------------------------------
+
+
+def test_the_first_unreachable_pen_down_point_is_named_with_cart_cmds_reason():
+    strokes = [[(6, 0), (7, 0)], [(8, 0), (13.5, 0), (14, 0)]]
+    with pytest.raises(Unreachable) as err:
+        check_reachable(strokes)
+    text = str(err.value)
+    assert text.startswith("stroke 1, point 1 at (13.5, 0) in cannot be drawn: ")
+    try:
+        cart_cmd([13.5, 0, 0, -90, 0, 0])
+    except Unreachable as direct:
+        assert str(direct) in text
+
+
+def test_a_line_through_the_body_is_caught_between_its_points():
+    chord = [[(1.0, 3.0), (1.0, -3.0)]]  # both ends reachable, the middle inside the base
+    check_reachable(chord)
+    with pytest.raises(Unreachable, match="stroke 0, on the line from point 0 to 1, at"):
+        check_reachable(chord, spacing=0.1)
+
+
+def test_the_lifted_pen_is_checked_too():
+    far = [[(13, 0)]]  # reachable on the paper, not with the pen lifted 8 in
+    check_reachable(far, clearance=0.5)
+    with pytest.raises(Unreachable, match="stroke 0, 8 in above its first point, at .* elbow"):
+        check_reachable(far, clearance=8)
+
+
+def test_roll_frames_of_figure_6_13_give_different_wrist_registers():
+    stroke = [[(7, 3), (7, 2)]]
+    (arm_frame,) = check_reachable(stroke, roll=0, roll_frame="arm")
+    (cartesian,) = check_reachable(stroke, roll=0, roll_frame="cartesian")
+    assert np.array_equal(arm_frame[:, :3], cartesian[:, :3])
+    assert not np.array_equal(arm_frame[:, 3:5], cartesian[:, 3:5])
+
+
+# --- registers ---------------------------------------------------------------------------
+
+reachable = st.tuples(st.floats(4, 12), st.floats(-50, 50), st.floats(0, 1.5), st.floats(0, 1))
+
+
+@settings(max_examples=100, deadline=None)
+@given(reachable)
+def test_nearest_registers_are_never_worse_than_rounding_and_hold_the_grip(p):
+    r, angle, z, grip = p
+    pose = [r * math.cos(math.radians(angle)), r * math.sin(math.radians(angle)), z, -90, 0, grip]
+    rounded, best = cart_cmd(pose), nearest_registers(pose)
+    # the grip motor holds the opening exactly: compare with rounding that does too
+    rounded[5] = rounded[2] + round(grip * arm.GRIP_STEPS_PER_INCH)
+    miss = [np.linalg.norm(cart_disp(s)[:3] - pose[:3]) for s in (rounded, best)]
+    assert miss[1] <= miss[0] + 1e-12
+    assert miss[1] < arm.RESOLUTION
+    assert np.abs(best[:5] - rounded[:5]).max() <= 1
+    assert best[5] - best[2] == round(grip * arm.GRIP_STEPS_PER_INCH)
+    assert joint_range_problems(best[None]) == []
+
+
+def test_nearest_registers_of_many_poses_in_one_call():
+    poses = pen_poses(np.column_stack([np.linspace(5, 10, 40), np.linspace(-2, 2, 40)]))
+    many = nearest_registers(poses)
+    assert many.shape == (40, 6) and many.dtype == np.int64
+    assert np.array_equal(many[7], nearest_registers(poses[7]))
+
+
+def test_interpolate_runs_from_each_row_to_the_next():
+    regs = np.array([[0, 0, 0, 0, 0, 0], [10, -20, 30, 4, 4, 30], [10, 0, 0, 0, 0, 0]])
+    path = interpolate(regs, samples=5)
+    assert path.shape == (2, 5, 6)
+    assert np.array_equal(path[:, 0], regs[:-1]) and np.array_equal(path[:, -1], regs[1:])
+    with pytest.raises(ValueError, match="registers must be an"):
+        interpolate(regs[:1])
+
+
+def test_deviation_is_two_way_a_shortcut_across_a_spike_is_caught():
+    # There and back along a spike: a move that stays put is near the path
+    # everywhere (one way) but misses its tip by an inch (the other way).
+    pts = np.array([[7.0, 0, 0], [8, 0, 0], [7, 0, 0]])
+    regs = nearest_registers(pen_poses(pts))
+    assert waypoint_deviations(pts, regs, [0, 2])[0] == pytest.approx(1.0, abs=0.01)
+    assert waypoint_deviations(pts, regs, [0, 1, 2]).max() < 0.05
+
+
+def test_a_long_single_move_bows_away_from_the_line_and_splitting_it_helps():
+    pts = np.column_stack([np.full(41, 6.0), np.linspace(-2, 2, 41), np.zeros(41)])
+    regs = nearest_registers(pen_poses(pts))
+    one = waypoint_deviations(pts, regs, [0, 40])[0]
+    four = waypoint_deviations(pts, regs, [0, 10, 20, 30, 40]).max()
+    # the pen's curve at mid-move, measured here independently
+    mid = pen_path(regs[0], regs[40])[100]
+    assert one >= distance_to_polyline(mid[None], pts)[0] > 0.1
+    assert four < one / 4
+
+
+# --- plans ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_every_shape_plans_within_tolerance_measured_independently(plans, name):
+    plan = plans[name]
+    assert plan.deviation <= TOL
+    for k, stroke in enumerate(plan.strokes):
+        flat = np.column_stack([stroke, np.zeros(len(stroke))])
+        traced = []
+        for start, move in moves_with_starts(plan):
+            if move.stroke != k or move.kind == "travel":
+                continue
+            path = pen_path(start, move.registers)
+            if move.kind == "draw":
+                traced.append(path)
+                line = flat
+            else:  # straight down onto, or up off, an end of the stroke
+                end = flat[0] if move.kind == "lower" else flat[-1]
+                line = np.array([end, end + (0, 0, plan.clearance)])
+            assert distance_to_polyline(path, line).max() <= TOL, (k, move)
+        if len(stroke) > 1:
+            # and the other way: every bit of the stroke is near where the pen went
+            dense, _ = resample(stroke, 0.005)
+            dense = np.column_stack([dense, np.zeros(len(dense))])
+            assert distance_to_polyline(dense, np.vstack(traced)).max() <= TOL
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_the_joint_path_stays_inside_every_range_and_off_table_and_body(plans, name):
+    plan = plans[name]
+    for start, move in moves_with_starts(plan):
+        s = np.linspace(0, 1, 60)[:, None]
+        regs = start + s * (np.array(move.registers) - start)
+        assert joint_range_problems(regs) == [], move
+        points = kinematics.joint_positions(joints.steps_to_angles(regs))[:, 3:]  # wrist, hand
+        assert points[..., 2].min() >= -TOL
+        below_shoulder = points[..., 2] < arm.H
+        radius = np.hypot(points[..., 0], points[..., 1])
+        assert (radius[below_shoulder] >= arm.BODY_RADIUS).all()
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_travel_between_strokes_keeps_the_pen_off_the_paper(plans, name):
+    plan = plans[name]
+    inner = [(s, m) for s, m in moves_with_starts(plan)[1:-1] if m.kind == "travel"]
+    assert {m.stroke for _, m in inner} == set(range(1, len(plan.strokes)))
+    for start, move in inner:
+        assert pen_path(start, move.registers)[:, 2].min() >= plan.clearance / 2
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_a_plan_is_registers_a_job_can_send(plans, name):
+    plan = plans[name]
+    regs = plan.registers
+    assert regs.dtype == np.int64 and regs.shape == (len(plan), 6)
+    assert np.array_equal(np.cumsum(plan.relative_steps(), axis=0) + plan.start, regs)
+    # it starts and parks at Cal Pt--, and the pen is held the same all the way
+    assert np.array_equal(plan.start, kinematics.named_pose_steps("Cal Pt--"))
+    assert np.array_equal(regs[-1], kinematics.named_pose_steps("Cal Pt--"))
+    assert set(regs[:, 5] - regs[:, 2]) == {0}
+    assert np.array_equal(plan.pen_down, [k == "draw" for k in plan.kinds])
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_each_stroke_is_lowered_drawn_and_lifted_in_order(plans, name):
+    plan = plans[name]
+    for k, stroke in enumerate(plan.strokes):
+        kinds = [m.kind for m in plan.moves if m.stroke == k]
+        order = ["travel", "lower", "draw", "lift"]
+        assert kinds == sorted(kinds, key=order.index)
+        assert kinds[0] == "travel" and "lower" in kinds and kinds[-1] == "lift"
+        assert ("draw" in kinds) == (len(stroke) > 1)
+        # the pen goes down on the stroke's first point and comes up from its last
+        down = [m for m in plan.moves if m.stroke == k and m.kind == "lower"][-1]
+        where = cart_disp(down.registers)
+        assert np.linalg.norm(where[:2] - stroke[0]) <= TOL and abs(where[2]) <= TOL
+        assert where[3] == pytest.approx(-90, abs=0.5)
+    assert plan.moves[-1].stroke is None
+
+
+def test_a_looser_tolerance_takes_fewer_moves_and_each_keeps_its_own():
+    placed = place(SHAPES["heart"])
+    counts = {}
+    for tol in (0.0075, 0.01, 0.02, 0.05):
+        plan = plan_drawing(placed, tolerance=tol)
+        assert plan.deviation <= tol
+        counts[tol] = plan.counts()["draw"]
+    assert counts[0.0075] > counts[0.01] > counts[0.02] > counts[0.05]
+
+
+def test_a_tolerance_finer_than_the_half_steps_says_so():
+    with pytest.raises(Unreachable, match="the nearest half-step registers already put the pen"):
+        plan_drawing(place(SHAPES["square"]), tolerance=0.0005)
+
+
+def test_plan_starts_and_parks_where_it_is_told():
+    placed = place(SHAPES["square"], size=1)
+    bare = plan_drawing(placed, start=None, park=None)
+    assert bare.kinds[0] == "lower" and bare.kinds[-1] == "lift"
+    home = plan_drawing(placed, start="Home", park=kinematics.named_pose_steps("Cal Pt"))
+    assert home.start == (0, 0, 0, 0, 0, 0)
+    assert np.array_equal(home.registers[-1], kinematics.named_pose_steps("Cal Pt"))
+    with pytest.raises(ValueError, match="unknown pose 'Nowhere'"):
+        plan_drawing(placed, start="Nowhere")
+    with pytest.raises(ValueError, match="6 integer registers"):
+        plan_drawing(placed, start=[1.5, 0, 0, 0, 0, 0])
+
+
+def test_an_unreachable_drawing_is_refused_naming_its_first_point():
+    far = place(SHAPES["square"], center=(12, 0), size=3, sheet=None)
+    with pytest.raises(Unreachable, match=r"^stroke 0, point 2 at \(13.5, -1.5\) in cannot"):
+        plan_drawing(far)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"tolerance": 0}, "tolerance must be a positive number of inches, got 0"),
+        ({"clearance": -1}, "clearance must be a positive"),
+        ({"roll_frame": "tool"}, "roll_frame must be one of"),
+    ],
+)
+def test_bad_settings_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        plan_drawing(place(SHAPES["square"], size=1), **kwargs)
+
+
+def test_roll_and_grip_settings_reach_the_registers():
+    placed = place(SHAPES["square"], size=1, center=(7, 2))
+    plan = plan_drawing(placed, roll=30, roll_frame="cartesian", grip=0.4)
+    assert plan.deviation <= TOL
+    poses = cart_disp(plan.registers[plan.pen_down], "cartesian")
+    assert poses[:, 4] == pytest.approx(30, abs=0.5)
+    assert poses[:, 5] == pytest.approx(0.4, abs=0.002)
+
+
+# --- plots and imports ----------------------------------------------------------------------
+
+
+def test_plots_draw_every_stroke_and_every_move(plans):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = plot_strokes(SHAPES["house"])
+    assert len(ax.lines) == 3
+    plan = plans["palm tree"]
+    ax = plot_plan(plan)
+    drawn = plan.counts()["draw"] + plan.counts()["travel"]
+    assert len(ax.lines) == drawn + 2  # the sheet's outline and the waypoints
+    assert ax.xaxis_inverted()
+    plt.close("all")
+
+
+def test_import_tmlib_does_not_load_drawing_and_drawing_does_not_load_matplotlib():
+    code = (
+        "import sys, tmlib; assert 'tmlib.drawing' not in sys.modules; "
+        "import tmlib.drawing; assert 'matplotlib' not in sys.modules; print('ok')"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "ok", out.stderr
