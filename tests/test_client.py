@@ -4,9 +4,11 @@ import contextlib
 import math
 import os
 import re
+import runpy
 import threading
 import time
 import tty
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -324,3 +326,19 @@ def test_check_steps_names_the_joint(delta, joint):
     home = kinematics.named_pose_steps("Cal Pt--")
     with pytest.raises(Unreachable, match=f"needs the {joint} at"):
         kinematics.check_steps(home + delta)
+
+
+# --- the worked example -------------------------------------------------------------------
+
+
+def test_block_stacking_example_stacks_largest_first(capsys):
+    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "block_stacking.py"))
+    port = "teachmover://sim?timescale=0&pen=0&pose=Cal+Pt--&seed=1"
+    widths = example["main"]([port])
+    assert widths == pytest.approx(example["SIM_WIDTHS"], abs=1 / 371)
+    out = capsys.readouterr().out
+    assert "measured widths (mm): [25.4 38.1 31.7]" in out
+    # all three on the place of the largest, each on the one bigger than itself
+    assert "block 1.50 in at (8.00, 0.00), bottom 0.00 in" in out
+    assert "block 1.25 in at (8.00, 0.00), bottom 1.50 in" in out
+    assert "block 1.00 in at (8.00, 0.00), bottom 2.75 in" in out
