@@ -40,7 +40,7 @@ from . import arm as _arm
 from . import joints, kinematics, protocol
 from . import sim as _sim  # noqa: F401  (registers teachmover:// with pyserial)
 from .kinematics import Unreachable, cart_cmd
-from .protocol import TOUCH_INPUT, ProtocolError
+from .protocol import TOUCH_INPUT, ProtocolError, decode
 
 __all__ = [
     "Teachmover",
@@ -52,6 +52,7 @@ __all__ = [
     "ApproachFailed",
     "Unreachable",
     "SIM_URL",
+    "decode",
 ]
 
 SIM_URL = _sim.URL  #: the port of ``Teachmover(None)``: the simulator, in real time
@@ -234,9 +235,11 @@ class Teachmover:
         """Half-steps from Home the registers say the motors are at (as ``cart_cmd`` counts)."""
         return self._origin + np.asarray(self.registers, dtype=np.int64)
 
-    def _squeeze_after(self, target) -> int:
-        """The grip's squeeze left after a move to register ``target``: opening releases it."""
-        opening = (target[5] - target[2]) - (self.registers[5] - self.registers[2])
+    def _squeeze_after(self, target, start=None) -> int:
+        """The grip's squeeze left after a move from ``start`` (the registers) to register
+        ``target``: opening the hand releases it."""
+        start = self.registers if start is None else start
+        opening = (target[5] - target[2]) - (start[5] - start[2])
         return max(0, self._squeeze - max(0, int(opening)))
 
     def _check(self, target, below_table=0.0) -> int:
@@ -266,7 +269,7 @@ class Teachmover:
         self.registers = reply.registers
         return reply
 
-    def step(self, steps, speed=None, out=None, *, _checked=True) -> None:
+    def step(self, steps, speed=None, out=None) -> None:
         """``@STEP``: move the motors by ``steps`` half-steps (relative), at ``speed``.
 
         The target is range-checked first; ``Stopped`` if the STOP key ends it.
@@ -276,15 +279,21 @@ class Teachmover:
         ...     arm.registers
         (100, -50, 0, 0, 0, 0)
         """
+        self._step(steps, speed, out)
+
+    def _step(self, steps, speed=None, out=None, squeeze=None) -> None:
+        """``step``; a given ``squeeze`` (what the grip's squeeze will be) skips the check."""
         sp = self.speed if speed is None else speed
         line = protocol.step_cmd(sp, steps, out, rc=self.rc)  # checks the arguments
         delta = [int(s) for s in steps]
         target = [r + d for r, d in zip(self.registers, delta, strict=True)]
-        squeeze = self._check(target) if _checked else self._squeeze
+        if squeeze is None:
+            squeeze = self._check(target)
+        start = self.registers
         try:
             self._motion(line, protocol.move_time(sp, delta))
         except Stopped:
-            self._squeeze = self._squeeze_after(self.registers)
+            self._squeeze = self._squeeze_after(self.registers, start)  # where it stopped
             raise
         self.registers = tuple(target)
         self._squeeze = squeeze
@@ -454,10 +463,10 @@ class Teachmover:
             target[5] = target[2] + self.registers[5] - self.registers[2]
         elif d[5] < 0 and self._squeeze:
             target[5] -= self._squeeze
-        self._check(target, below_table)
+        squeeze = self._check(target, below_table)
         sp = self.speed if speed is None else speed
         delta = [int(t) - r for t, r in zip(target, self.registers, strict=True)]
-        self.step(delta, sp, _checked=below_table == 0)
+        self._step(delta, sp, squeeze=squeeze)  # checked above, with the pen's allowance
 
     def grip(self, speed=None) -> float:
         """Close on a block, measure it, and squeeze it (grip.m); returns its width in inches.
@@ -478,8 +487,7 @@ class Teachmover:
         k = self.steps
         width = float(k[5] - k[2]) / _arm.GRIP_STEPS_PER_INCH
         sp = self.speed if speed is None else speed
-        self.step([0, 0, 0, 0, 0, -GRIP_SQUEEZE], sp, _checked=False)
-        self._squeeze = GRIP_SQUEEZE
+        self._step([0, 0, 0, 0, 0, -GRIP_SQUEEZE], sp, squeeze=GRIP_SQUEEZE)  # force, not position
         return width
 
     def touching(self) -> bool:
