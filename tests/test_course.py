@@ -393,3 +393,13 @@ def test_a_kernel_that_ignores_interrupts_is_stopped_at_the_total_limit(tmp_path
     assert res["score"] == 0
     assert "the kernel was stopped at the total time limit of 4 s, in cell 3" in res["output"]
     assert tests["Exercise 8.2"]["output"].startswith("not run: the kernel was stopped")
+
+
+def test_a_dead_kernel_is_reported_and_later_exercises_score_zero(tmp_path):
+    nb = _hanging_nb("import os\n\n\ndef spin():\n    return 1")
+    nb.cells.insert(3, _code("os._exit(3)"))
+    res = _grade_nb(nb, tmp_path)
+    tests = _by_name(res)
+    assert tests["Exercise 8.1"]["score"] == 1
+    assert tests["Exercise 8.2"]["output"] == "not run: the kernel died in cell 4."
+    assert res["output"].endswith("The run stopped early: the kernel died in cell 4.")
