@@ -295,7 +295,7 @@ def test_bad_targets_are_refused_before_any_byte_is_sent():
 # --- the range check the client shares with the kinematics ---------------------------------
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=1000, deadline=None)
 @given(
     st.floats(2.5, 14),
     st.floats(-80, 80),

@@ -225,12 +225,15 @@ def _reach_problems(parts):
     ]
 
 
-def _workspace_problems(z, parts, below_table=0.0):
-    """The table and the body: the finger centre and the wrist stay out of both."""
+def _workspace_problems(z, parts, below_table=0.0, slack=0.0):
+    """The table and the body: the finger centre and the wrist stay out of both.
+
+    ``slack`` (inches) forgives that much at every boundary, for rounded steps."""
     zw, rr, r0, rb = parts["zw"], parts["rr"], parts["r0"], arm.BODY_RADIUS
-    floor = -arm.TABLE_TOLERANCE - below_table
+    floor = -arm.TABLE_TOLERANCE - below_table - slack
     below = (z < floor) | (zw < floor)
-    body = ((np.abs(rr) < rb) & (z < arm.H)) | ((np.abs(r0) < rb) & (zw < arm.H))
+    top, inside = arm.H - slack, rb - slack
+    body = ((np.abs(rr) < inside) & (z < top)) | ((np.abs(r0) < inside) & (zw < top))
     return [
         (
             below,
@@ -393,8 +396,8 @@ def check_steps(steps, *, below_table=0.0) -> None:
 
     The check ``cart_cmd`` makes, for a register vector (or an (N, 6) array)
     instead of a pose, with the slack of whole steps: a range's end may be
-    passed by half a step of its motor, the table top by the arm's resolution
-    (``cart_cmd`` rounds to the nearest step, so its own answers must pass).
+    passed by half a step of its motor, the table top and the body by the arm's
+    resolution (``cart_cmd`` rounds to the nearest step, so its answers must pass).
     ``below_table`` (inches) lets the finger centre go that much further below
     the table top, for a spring-loaded pen pressed onto the paper.
 
@@ -417,7 +420,7 @@ def check_steps(steps, *, below_table=0.0) -> None:
     rr = r0 + ll * np.cos(p)
     z = zw + ll * np.sin(p)
     parts = {"zw": zw, "rr": rr, "r0": r0}
-    problems = _workspace_problems(z, parts, below_table + arm.RESOLUTION)
+    problems = _workspace_problems(z, parts, below_table, slack=arm.RESOLUTION)
     problems += _limit_problems(t1, t2, t3, p, r, g, eps=_HALF_STEP)
     _raise_first(problems, shown)
 
