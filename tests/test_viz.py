@@ -15,10 +15,9 @@ import sys
 import textwrap
 import time
 import urllib.request
+import warnings
 from pathlib import Path
 
-import meshcat.commands
-import meshcat.path
 import numpy as np
 import psutil
 import pytest
@@ -31,6 +30,11 @@ from tmlib.viz import PART_NAMES, ArmView, RecordingWindow, ServerWindow, arm_tr
 from tmlib.viz import commands as cmd
 from tmlib.viz.scene import INCH, PEN_CONTACT, ROOT, _quaternions
 from tmlib.viz.windows import viewer_js
+
+with warnings.catch_warnings():  # meshcat's own server module warns about pyzmq on import
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat.commands
+    import meshcat.path
 
 ROOT_DIR = Path(__file__).resolve().parents[1]
 PART = {name: k for k, name in enumerate(PART_NAMES)}
@@ -343,6 +347,56 @@ def test_add_ink_refuses_bad_input():
         view.add_ink([[1, 2], [np.nan, np.nan], [3, 4]])
     with pytest.raises(ValueError, match="finite"):
         view.add_ink([[1, 2], [np.inf, 4]])
+
+
+def trail_pieces(view):
+    return [c for c in view.scene.commands() if c.kind == "set_object" and "/ink/trail" in c.path]
+
+
+def test_moves_with_the_pen_down_leave_a_trail():
+    view = ArmView()
+    view.show_cart([6, -1, 0.5, -90, 0, 0])  # pen up: no ink yet
+    view.show_cart([6, -1, 0, -90, 0, 0])  # pen down onto the paper: still none
+    assert not trail_pieces(view)
+    for y in np.linspace(-1, 1, 5)[1:]:
+        view.show_cart([6, y, 0, -90, 0, 0])
+    view.show_cart([6, 1, 1, -90, 0, 0])  # lifted: the line ends
+    view.show_cart([7, 1, 1, -90, 0, 0])
+    (piece,) = trail_pieces(view)
+    pts = ink_points(piece)
+    assert len(pts) == 2 * 4
+    np.testing.assert_allclose(pts[:, 0], 6, atol=0.01)  # cart_cmd rounds to whole steps
+    np.testing.assert_allclose([pts[:, 1].min(), pts[:, 1].max()], [-1, 1], atol=0.01)
+
+
+def test_a_long_trail_comes_in_pieces_and_goes_with_clear_ink():
+    view = ArmView()
+    t = np.linspace(0, 2 * np.pi, 200)
+    for x, y in zip(7 + np.cos(t), np.sin(t), strict=True):
+        view.show_cart([x, y, 0, -90, 0, 0])
+    pieces = trail_pieces(view)
+    assert len(pieces) == 4  # 199 segments, 64 a piece
+    assert sum(len(ink_points(c)) for c in pieces) == 2 * 199
+    view.clear_ink()
+    assert not trail_pieces(view)
+    view.show_cart([7, 0, 0, -90, 0, 0])
+    view.show_cart([7, 0.5, 0, -90, 0, 0])
+    assert [c.path for c in trail_pieces(view)] == [f"{ROOT}/ink/trail0000"]
+
+
+def test_no_trail_when_asked_or_without_a_pen():
+    for view in [ArmView(trail=False), ArmView(pen=False)]:
+        view.show_cart([6, 0, 0, -90, 0, 0])
+        view.show_cart([6, 1, 0, -90, 0, 0])
+        assert not trail_pieces(view)
+
+
+def test_show_cart_refuses_what_cart_cmd_refuses():
+    view = ArmView()
+    before = len(view.window.commands)
+    with pytest.raises(kinematics.Unreachable, match="out of reach"):
+        view.show_cart([30, 0, 0, -90, 0, 0])
+    assert len(view.window.commands) == before  # nothing was sent
 
 
 def test_sheet_can_move_and_go():

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .. import joints, kinematics
+from .. import arm, joints, kinematics
 from . import commands as cmd
 from . import threejs
 from .model import PART_NAMES, _joint_vectors, arm_transforms, part_shapes
@@ -39,7 +39,9 @@ SHEET_CENTER = (6.25, 0.0)
 SHEET_SIZE = (8.5, 11.0)
 _INK_LIFT = 0.008  # ink and grid lines float this far above the paper, against z-fighting
 _MAX_INK_PIECES = 120  # an animated job's ink appears in at most this many pieces
+_TRAIL_PIECE = 64  # segments in one piece of the live trail: a pose re-sends one piece only
 
+_PEN = PART_NAMES.index("pen")
 _CAMERA = "/Cameras/default/rotated/<object>"
 # The camera's place in meshcat's y-up camera frame (metres): front right, above.
 _CAMERA_POSITION = [0.55, 0.42, 0.6]
@@ -54,20 +56,23 @@ class ArmView:
 
     ``windows`` are ``NotebookWindow``, ``ServerWindow`` or ``RecordingWindow``
     objects (a ``RecordingWindow`` if none). ``pen`` puts the pen in the
-    hand, ``sheet`` lays the calibration sheet on the table. The arm starts
-    at Home.
+    hand, ``sheet`` lays the calibration sheet on the table. With ``trail``,
+    each move between two poses with the pen on the paper (``show_pose``,
+    ``show_steps``...) leaves ink, as the real pen would. The arm starts at
+    Home.
 
     >>> view = ArmView(pen=False, sheet=False)
     >>> len(view.window.commands) > 10
     True
     """
 
-    def __init__(self, *windows, pen=True, sheet=True):
+    def __init__(self, *windows, pen=True, sheet=True, trail=True):
         self.windows = list(windows) if windows else [RecordingWindow()]
         self.scene = cmd.SceneState()
+        self.trail = bool(trail and pen)
         self._packer = cmd.TransformPacker(_paths())
-        self._ink_count = 0
-        self._job_count = 0
+        self._ink_count = self._job_count = self._trail_count = 0
+        self._trail = []  # points of the trail piece being drawn, in pairs
         self.pose = np.zeros(6)
         self._emit(self._setup(pen))
         if sheet:
@@ -136,7 +141,7 @@ class ArmView:
             out.append(
                 cmd.set_object(f"{ROOT}/sheet/grid", _lines(f"{ROOT}/sheet/grid", lines, 0x90B8E0))
             )
-        x0, y0 = kinematics.arm.CAL_PT[:2]
+        x0, y0 = arm.CAL_PT[:2]
         out.append(
             cmd.set_object(
                 f"{ROOT}/sheet/cal_pt", _lines(f"{ROOT}/sheet/cal_pt", _mark(x0, y0), 0xD32F2F)
@@ -164,8 +169,25 @@ class ArmView:
         q = _joint_vectors(q)
         if q.shape != (6,):
             raise ValueError(f"show_pose takes one joint vector (6 numbers), got shape {q.shape}")
+        transforms = arm_transforms(q)
+        before = self.tool_point()
         self.pose = q.copy()
-        self._emit(self._packer.pack(arm_transforms(q)))
+        out = self._packer.pack(transforms)
+        if self.trail:
+            out += self._extend_trail(before, transforms[_PEN, :3, 3])
+        self._emit(out)
+
+    def _extend_trail(self, a, b):
+        """Ink from tip ``a`` to tip ``b`` if both touch the paper (re-sends one piece)."""
+        if a[2] > PEN_CONTACT or b[2] > PEN_CONTACT:
+            return []
+        self._trail += [(a[0], a[1], 0.0), (b[0], b[1], 0.0)]
+        path = f"{ROOT}/ink/trail{self._trail_count:04d}"
+        out = [cmd.set_object(path, _ink(path, self._trail))]
+        if len(self._trail) >= 2 * _TRAIL_PIECE:  # this piece is full: the next starts anew
+            self._trail = []
+            self._trail_count += 1
+        return out
 
     def show_steps(self, steps) -> None:
         """Pose the arm at motor registers (half-steps from Home, motor order).
@@ -183,6 +205,17 @@ class ArmView:
     def show_named(self, name: str) -> None:
         """Pose the arm at a named pose of Figure 6-16: "Home", "Cal Pt" or "Cal Pt--"."""
         self.show_steps(kinematics.named_pose_steps(name))
+
+    def show_cart(self, pos, roll_frame="arm") -> None:
+        """Pose the arm at ``[x, y, z, pitch, roll, grip]`` (inches, degrees) as ``cart_cmd``
+        would send it: the same checks, and ``Unreachable`` for a pose it refuses.
+
+        >>> view = ArmView()
+        >>> view.show_cart([8, 2, 0, -90, 0, 0])
+        >>> view.tool_point().round(2) + 0
+        array([8., 2., 0.])
+        """
+        self.show_steps(kinematics.cart_cmd(pos, roll_frame))
 
     def tool_point(self) -> np.ndarray:
         """Where the pen's tip (the tool point of ``forward``) is now, inches."""
@@ -221,7 +254,8 @@ class ArmView:
 
     def clear_ink(self) -> None:
         """Remove every ink line (a fresh sheet)."""
-        self._ink_count = self._job_count = 0
+        self._ink_count = self._job_count = self._trail_count = 0
+        self._trail = []
         self._emit([cmd.delete(f"{ROOT}/ink")])
 
     # --- animation ---------------------------------------------------------------------
@@ -272,9 +306,7 @@ class ArmView:
             clips.append(_clip(path, fps, tracks))
         out = []
         if ink:
-            ink_commands, ink_clips = self._job_ink(
-                transforms[:, PART_NAMES.index("pen"), :3, 3], fps
-            )
+            ink_commands, ink_clips = self._job_ink(transforms[:, _PEN, :3, 3], fps)
             out += ink_commands
             clips += ink_clips
         self.pose = q[-1].copy()

@@ -156,10 +156,13 @@ class ServerWindow:
 
     ``port`` None tries 7000-7019 and then any free port; 0 asks for any.
 
-    >>> with ServerWindow() as server:          # doctest: +SKIP
+    >>> from tmlib.viz import ArmView
+    >>> with ServerWindow(port=0) as server:
     ...     view = ArmView(server)
-    ...     print(server.url)
-    http://127.0.0.1:7000/
+    ...     server.url.startswith("http://127.0.0.1:")
+    True
+    >>> server.closed
+    True
     """
 
     def __init__(self, port=None, *, timeout: float = 30.0):
