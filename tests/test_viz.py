@@ -509,6 +509,26 @@ def test_long_jobs_ink_in_a_bounded_number_of_pieces():
     assert 50 <= len(pieces) <= 120
 
 
+def test_animate_steps_between_moves_every_motor_in_proportion():
+    a, b = kinematics.cart_cmd([[5, -2, 0, -90, 0, 0], [9, 2, 0, -90, 0, 0]])
+    view = ArmView()
+    view.animate_steps([a, b], fps=10, between=3)
+    clip = next(
+        x["clip"]
+        for x in view.scene.animation.unpack()["animations"]
+        if x["path"] == f"{ROOT}/arm/pen"
+    )
+    pos = np.frombuffer(clip["tracks"][0]["values"].data, dtype="<f4").reshape(-1, 3)
+    assert len(pos) == 5
+    halfway = joints.steps_to_angles((a + b) / 2)
+    np.testing.assert_allclose(pos[2], arm_transforms(halfway)[PART["pen"], :3, 3], atol=1e-4)
+    # A joint move does not draw a straight line: its middle is off the chord.
+    chord = (pos[0] + pos[4]) / 2
+    assert np.linalg.norm(pos[2] - chord) > 0.05
+    with pytest.raises(ValueError, match="between"):
+        view.animate_steps([a, b], between=-1)
+
+
 def test_animate_steps_and_bad_input():
     q, _ = drawing_job()
     steps = np.rint(joints.angles_to_steps(q))

@@ -315,11 +315,29 @@ class ArmView:
         self._emit(out)
         return (len(q) - 1) / fps
 
-    def animate_steps(self, steps, fps=30.0, **options) -> float:
-        """``animate`` for motor registers (N, 6), half-steps from Home."""
+    def animate_steps(self, steps, fps=30.0, *, between=0, **options) -> float:
+        """``animate`` for motor registers (N, 6), half-steps from Home.
+
+        ``between`` puts that many frames between consecutive rows, every motor
+        moving at once and in proportion, as ``@STEP`` moves them: the pen then
+        draws the curve a joint move really draws, not a straight line.
+
+        >>> view = ArmView()
+        >>> a, b = kinematics.cart_cmd([[5, -2, 0, -90, 0, 0], [5, 2, 0, -90, 0, 0]])
+        >>> view.animate_steps([a, b], fps=10, between=9)   # 11 frames
+        1.0
+        >>> kinematics.forward(view.pose)[:3].round(2) + 0
+        array([5., 2., 0.])
+        """
         s = np.asarray(steps, dtype=float)
         if s.ndim != 2 or s.shape[1] != 6:
             raise ValueError(f"animate_steps takes (N, 6) motor registers, got shape {s.shape}")
+        if not isinstance(between, int) or between < 0:
+            raise ValueError(f"between is a whole number of frames >= 0, got {between!r}")
+        if between and len(s) > 1:
+            t = np.arange(between + 1) / (between + 1)
+            inner = s[:-1, None, :] + t[None, :, None] * (s[1:] - s[:-1])[:, None, :]
+            s = np.vstack([inner.reshape(-1, 6), s[-1:]])
         return self.animate(joints.steps_to_angles(s), fps, **options)
 
     def _job_ink(self, tips, fps):
