@@ -8,6 +8,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -788,6 +789,17 @@ def test_notebook_window_checks_its_height():
 
     with pytest.raises(ValueError, match="height"):
         NotebookWindow(height=10)
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="needs node to parse JavaScript")
+def test_widget_javascript_parses(tmp_path):
+    from tmlib.viz.notebook import _ESM
+
+    module = tmp_path / "widget.mjs"
+    module.write_text(_ESM, encoding="utf-8")
+    done = subprocess.run(["node", "--check", str(module)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "export default { render }" in _ESM
 
 
 def test_import_tmlib_does_not_load_meshcat():

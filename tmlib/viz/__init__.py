@@ -11,6 +11,14 @@ it sends meshcat commands to one or more windows at once:
 Every uuid is derived from its scene path, so the same scene gives the same
 bytes on every run.
 
+In a notebook::
+
+    from tmlib.viz import ArmView, NotebookWindow
+    view = ArmView(NotebookWindow())
+    view                                        # the 3D view, in this cell
+    view.show_cart([5, 0, 0, -90, 0, 0])        # Cal Pt: the pen on the sheet
+    view.animate_steps(registers, fps=30)       # a drawing job, inking as it goes
+
 >>> from tmlib.viz import ArmView, RecordingWindow
 >>> view = ArmView(RecordingWindow())
 >>> view.show_named("Cal Pt--")

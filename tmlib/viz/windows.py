@@ -155,6 +155,8 @@ class ServerWindow:
     ``close()`` (or leaving a ``with`` block) stops it and waits for it.
 
     ``port`` None tries 7000-7019 and then any free port; 0 asks for any.
+    The tab must run on the kernel's machine: on JupyterHub, or with a remote
+    kernel, use ``NotebookWindow``.
 
     >>> from tmlib.viz import ArmView
     >>> with ServerWindow(port=0) as server:
