@@ -14,9 +14,9 @@ The way a picture goes (each step a function you can look at on its own):
 >>> from tmlib.drawing import SHAPES, place, plan_drawing
 >>> plan = plan_drawing(place(SHAPES["house"], size=3))
 >>> plan.counts()
-{'travel': 4, 'lower': 3, 'draw': 26, 'lift': 3}
+{'travel': 4, 'lower': 3, 'draw': 25, 'lift': 3}
 >>> plan.relative_steps().shape
-(36, 6)
+(35, 6)
 
 This package imports only numpy and tmlib; matplotlib loads inside the
 plotting functions.

@@ -74,6 +74,7 @@ _SPACING = 0.05  # inches between candidate waypoints along a stroke
 _SAMPLES = 25  # points on the pen's curve per candidate move, while planning
 _CHECK_SAMPLES = 101  # ... and when a plan reports its deviation
 _BATCH = 48  # candidates tested in one vectorised call
+_VARIANTS = 24  # register vectors tried per candidate beyond the farthest nearest one
 _OFFSETS = np.array(list(itertools.product((-1, 0, 1), repeat=5)), dtype=np.int64)
 
 
@@ -111,6 +112,15 @@ def nearest_registers(poses, roll_frame="arm") -> np.ndarray:
     (0.0065, 0.0013)
     """
     poses = np.asarray(poses, dtype=float)
+    cand, miss = _register_options(poses, roll_frame)
+    return cand[:, 0].reshape(poses.shape)
+
+
+def _register_options(poses, roll_frame):
+    """The 243 register vectors round each pose, nearest first, and how far each misses.
+
+    Returns (options (n, 243, 6), miss (n, 243) inches, inf past a joint range).
+    """
     rounded = cart_cmd(poses, roll_frame).reshape(-1, 6)  # checks the poses, names a bad one
     flat = poses.reshape(-1, 6)
     grip = np.rint(flat[:, 5] * arm.GRIP_STEPS_PER_INCH).astype(np.int64)
@@ -120,8 +130,9 @@ def nearest_registers(poses, roll_frame="arm") -> np.ndarray:
     where = cart_disp(cand.reshape(-1, 6))[:, :3].reshape(len(flat), len(_OFFSETS), 3)
     miss = np.linalg.norm(where - flat[:, None, :3], axis=2)
     miss[~_in_ranges(cand)] = np.inf
-    best = cand[np.arange(len(flat)), miss.argmin(axis=1)]
-    return best.reshape(poses.shape)
+    order = np.argsort(miss, axis=1, kind="stable")
+    rows = np.arange(len(flat))[:, None]
+    return cand[rows, order], miss[rows, order]
 
 
 def interpolate(registers, samples=_CHECK_SAMPLES) -> np.ndarray:
@@ -145,22 +156,34 @@ def interpolate(registers, samples=_CHECK_SAMPLES) -> np.ndarray:
 # --- distances ------------------------------------------------------------------------
 
 
-def _point_segment(p, a, b):
-    """Distance from points p to segments a-b (broadcast over leading axes)."""
+def _segment_distances(p, a, b):
+    """Distances from points p (..., P, 3) to segments a-b (..., M, 3): (..., P, M).
+
+    Written with matrix products (|p - a - t ab|^2 expanded), so the big
+    (points x segments) arrays come out of BLAS rather than from broadcasting
+    every coordinate; centre the coordinates near the points for accuracy.
+    """
     ab = b - a
-    ap = p - a
-    den = np.einsum("...k,...k->...", ab, ab)
-    t = np.einsum("...k,...k->...", ap, ab) / np.where(den > 0, den, 1.0)
-    t = np.clip(t, 0.0, 1.0)
-    return np.linalg.norm(ap - t[..., None] * ab, axis=-1)
+    den = np.einsum("...mk,...mk->...m", ab, ab)[..., None, :]
+    ab_t, a_t = np.swapaxes(ab, -1, -2), np.swapaxes(a, -1, -2)
+    dot = p @ ab_t - np.einsum("...mk,...mk->...m", a, ab)[..., None, :]  # (p - a) . ab
+    t = np.clip(dot / np.where(den > 0, den, 1.0), 0.0, 1.0)
+    ap2 = (
+        np.einsum("...pk,...pk->...p", p, p)[..., :, None]
+        - 2 * (p @ a_t)
+        + np.einsum("...mk,...mk->...m", a, a)[..., None, :]
+    )
+    return np.sqrt(np.maximum(ap2 - t * (2 * dot - t * den), 0.0))
 
 
 def _hausdorff(curve, path):
     """Two-way distance between a pen curve (S, 3) and a path polyline (T, 3)."""
+    origin = path[0]
+    curve, path = curve - origin, path - origin
     if len(path) == 1:
-        return float(np.linalg.norm(curve - path[0], axis=1).max())
-    to_path = _point_segment(curve[:, None], path[None, :-1], path[None, 1:]).min(axis=1)
-    to_curve = _point_segment(path[:, None], curve[None, :-1], curve[None, 1:]).min(axis=1)
+        return float(np.linalg.norm(curve, axis=1).max())
+    to_path = _segment_distances(curve, path[:-1], path[1:]).min(axis=1)
+    to_curve = _segment_distances(path, curve[:-1], curve[1:]).min(axis=1)
     return float(max(to_path.max(), to_curve.max()))
 
 
@@ -191,52 +214,89 @@ def waypoint_deviations(points, registers, waypoints, samples=_CHECK_SAMPLES) ->
     return np.array([_hausdorff(curves[k], points[w[k] : w[k + 1] + 1]) for k in range(len(w) - 1)])
 
 
-def _deviation_batch(points, registers, i, js, samples=_SAMPLES):
-    """Deviations of the moves from waypoint i to each candidate j in js, at once."""
+def _deviation_batch(points, start, i, js, ends, samples=_SAMPLES):
+    """Deviations of the moves from registers ``start`` (at point i) to ``ends[k]``
+    (at point ``js[k]``), all at once."""
     span = int(js.max()) - i  # segments of the polyline in play
     a, b = points[i : i + span], points[i + 1 : i + span + 1]
     s = np.linspace(0.0, 1.0, samples)[None, :, None]
-    start = registers[i].astype(float)
-    regs = start + s * (registers[js] - start)[:, None, :]  # (J, S, 6)
+    start = np.asarray(start, dtype=float)
+    regs = start + s * (ends - start)[:, None, :]  # (J, S, 6)
     curve = cart_disp(regs.reshape(-1, 6))[:, :3].reshape(len(js), samples, 3)
+    origin = points[i]
+    curve, a, b = curve - origin, a - origin, b - origin
     length = (js - i)[:, None]  # segments of move j's piece of the polyline
     # the pen's curve -> the piece of polyline
-    d = _point_segment(curve[:, :, None], a[None, None], b[None, None])  # (J, S, span)
+    d = _segment_distances(curve.reshape(-1, 3), a, b).reshape(len(js), samples, span)
     d[np.broadcast_to(np.arange(span)[None, None] >= length[:, :, None], d.shape)] = np.inf
     to_path = d.min(axis=2).max(axis=1)
     # the piece of polyline -> the pen's curve
-    q = points[i : i + span + 1]
-    e = _point_segment(q[None, :, None], curve[:, None, :-1], curve[:, None, 1:]).min(axis=2)
+    q = points[i : i + span + 1] - origin
+    e = _segment_distances(q[None], curve[:, :-1], curve[:, 1:]).min(axis=2)  # (J, span + 1)
     e[np.arange(span + 1)[None] > length] = 0.0
     return np.maximum(to_path, e.max(axis=1))
 
 
-def _greedy(points, registers, tol, what):
-    """Waypoint indices along a polyline, each the farthest that keeps within tol."""
+def _greedy(points, options, miss, start, tol, what):
+    """Waypoints along a polyline, each as far as a move within ``tol`` can go.
+
+    ``options``/``miss`` are ``_register_options`` of the points; ``start`` the
+    registers the arm is at (near point 0). Returns (waypoint indices, the
+    registers at every point: the nearest, or at a waypoint the one chosen).
+    """
     n = len(points)
+    registers = options[:, 0].copy()
+    registers[0] = start
     waypoints = [0]
     i = 0
     while i < n - 1:
-        best, lo = None, i + 1
+        here = registers[i]
+        # 1. the farthest point whose nearest registers keep the move within tol
+        passed, lo = [], i + 1
         while lo < n:
             js = np.arange(lo, min(lo + _BATCH, n))
-            ok = _deviation_batch(points, registers, i, js) <= tol
-            if ok.any():
-                best = int(js[ok][-1])
+            ok = _deviation_batch(points, here, i, js, registers[js]) <= tol
+            passed.extend(int(j) for j in js[ok])
             if not ok[-min(8, len(ok)) :].any():
                 break  # the last few fail too: longer moves will not come back
             lo = int(js[-1]) + 1
+        best = None
+        while passed and best is None:
+            # the farthest few again, the curve sampled as densely as a plan reports it
+            top, passed = np.array(passed[-8:]), passed[:-8]
+            fine = _deviation_batch(points, here, i, top, registers[top], _CHECK_SAMPLES) <= tol
+            best = (int(top[fine][-1]), registers[top[fine][-1]]) if fine.any() else None
         if best is None:
-            err = float(np.linalg.norm(cart_disp(registers[i + 1])[:3] - points[i + 1]))
+            err = float(miss[i + 1, 0])
             raise Unreachable(
                 f"{what}: no move from ({_xyz(points[i])}) in stays within the tolerance "
                 f"{tol:g} in: at ({_xyz(points[i + 1])}) the nearest half-step registers "
                 f"already put the pen {err:.4f} in away (the arm's resolution is about "
                 f"{arm.RESOLUTION} in)"
             )
-        waypoints.append(best)
-        i = best
-    return waypoints
+        # 2. a little farther, with registers other than the nearest: one that misses
+        # its point a little on the side the curve bows away from keeps the move closer
+        better = _farther(points, options, miss, here, i, best[0], tol)
+        j, registers[j] = better or best
+        waypoints.append(j)
+        i = j
+    return waypoints, registers
+
+
+def _farther(points, options, miss, here, i, j, tol):
+    """A waypoint beyond j, with any of its nearest _VARIANTS register vectors, or None."""
+    js = np.arange(j + 1, min(len(points), j + 1 + max(2, (j - i) // 2)))
+    if not len(js):
+        return None
+    ends = options[js, :_VARIANTS]  # (J, V, 6)
+    dev = _deviation_batch(points, here, i, np.repeat(js, _VARIANTS), ends.reshape(-1, 6))
+    good = (dev.reshape(len(js), _VARIANTS) <= tol) & (miss[js, :_VARIANTS] <= tol)
+    for r in np.flatnonzero(good.any(axis=1))[::-1]:  # the farthest first
+        cands = ends[r, good[r]]
+        fine = _deviation_batch(points, here, i, np.full(len(cands), js[r]), cands, _CHECK_SAMPLES)
+        if (fine <= tol).any():
+            return int(js[r]), cands[fine.argmin()]
+    return None
 
 
 def _xyz(p):
@@ -356,11 +416,11 @@ def _pose_registers(pose, roll_frame):
     return r.astype(np.int64)
 
 
-def _registers(points, roll, grip, roll_frame, what):
-    """nearest_registers for pen points (n, 3), an Unreachable naming the first bad one."""
+def _options(points, roll, grip, roll_frame, what):
+    """_register_options for pen points (n, 3), an Unreachable naming the first bad one."""
     poses = pen_poses(points, roll, grip)
     try:
-        return nearest_registers(poses, roll_frame)
+        return _register_options(poses, roll_frame)
     except Unreachable:
         pass
     for pose in poses:  # only on the way to an error
@@ -411,7 +471,7 @@ def plan_drawing(
     >>> from tmlib.drawing import SHAPES, place
     >>> p = plan_drawing(place(SHAPES["circle"]))
     >>> p.counts()["draw"], p.deviation <= 0.01
-    (34, True)
+    (28, True)
     >>> plan_drawing([[(5, 0), (14, 0)]])
     Traceback (most recent call last):
     ...
@@ -429,18 +489,20 @@ def plan_drawing(
     settings = (roll, grip, roll_frame)
     moves: list[Move] = []
 
+    def here():
+        return np.asarray(moves[-1].registers) if moves else start_regs
+
     def follow(points, kind, stroke, tol, what):
-        """Moves along a polyline (its first point is where the pen already is)."""
+        """Moves along a polyline from where the arm is (near its first point)."""
         dense, _ = resample(points, spacing)
-        regs = _registers(dense, *settings, what)
-        way = _greedy(dense, regs, tol, what)
+        options, miss = _options(dense, *settings, what)
+        way, regs = _greedy(dense, options, miss, here(), tol, what)
         devs = waypoint_deviations(dense, regs, way)
         for j, dev in zip(way[1:], devs, strict=True):
             moves.append(Move(tuple(int(v) for v in regs[j]), kind, stroke, float(dev)))
-        return regs[0]
 
-    def jump(a, b, stroke, what):
-        problem = _joint_move_problem(a, b, tolerance)
+    def jump(b, stroke, what):
+        problem = _joint_move_problem(here(), b, tolerance)
         if problem:
             raise Unreachable(f"{what}: {problem}")
         moves.append(Move(tuple(int(v) for v in b), "travel", stroke, float("nan")))
@@ -451,12 +513,12 @@ def plan_drawing(
     for k, s in enumerate(strokes):
         above = np.array([*s[0], up])
         on = np.array([*s[0], 0.0])
-        first = _registers(above[None], *settings, f"stroke {k}, above its start")[0]
         if previous is None:
+            first = _options(above[None], *settings, f"stroke {k}, above its start")[0][0, 0]
             if start_regs is None:
                 start_regs = first
             else:
-                jump(start_regs, first, k, f"the move from the start to above stroke {k}")
+                jump(first, k, f"the move from the start to above stroke {k}")
         else:
             follow(np.array([previous, above]), "travel", k, up / 2, f"travel to stroke {k}")
         follow(np.array([above, on]), "lower", k, tolerance, f"lowering onto stroke {k}")
@@ -466,8 +528,7 @@ def plan_drawing(
         previous = np.array([*s[-1], up])
         follow(np.array([[*s[-1], 0.0], previous]), "lift", k, tolerance, f"lifting off {k}")
     if park is not None:
-        park_regs = _pose_registers(park, roll_frame)
-        jump(np.asarray(moves[-1].registers), park_regs, None, "the move to the park pose")
+        jump(_pose_registers(park, roll_frame), None, "the move to the park pose")
     return Plan(
         start=tuple(int(v) for v in start_regs),
         moves=tuple(moves),

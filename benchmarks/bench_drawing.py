@@ -1,0 +1,142 @@
+"""Drawing plans: @STEP commands per picture, against uniform sampling; planning time.
+
+For every picture of the menu (Figure 6-1) at the default placement (4 in,
+centred at x 7.5 in), ``plan_drawing`` plans the pen-down moves at the
+default tolerance, 0.01 in, and reports the worst deviation d it reached.
+Uniform sampling then gets the same job: each stroke is sampled every h
+inches, the coarsest h (of 80, from 1 in down to 0.005 in) whose worst
+deviation is at most d, and its moves are counted. Three samplers, from the
+simplest to the strongest:
+
+* ``naive``: every point of the stroke, each line between them cut into
+  equal parts no longer than h, registers from ``cart_cmd`` (what a simple
+  drawing program sends);
+* ``snapped``: the same points, registers from ``nearest_registers``;
+* ``corners``: only the stroke's corners (turns over 20 deg) kept, the runs
+  between them sampled every h along their length, ``nearest_registers``
+  (it may skip the points of a smooth curve, as the planner does).
+
+Goal (issue): at least 3x fewer commands than uniform sampling at the same
+worst-case deviation. Every deviation is measured the same way
+(``waypoint_deviations``: both ways between the pen's joint-interpolated
+curve and the stroke). Planning time is the best of 5 runs for the palm tree.
+
+    python -m benchmarks.bench_drawing
+"""
+
+import time
+
+import numpy as np
+
+from tmlib import cart_cmd
+from tmlib.drawing import (
+    MENU,
+    SHAPES,
+    nearest_registers,
+    pen_poses,
+    place,
+    plan_drawing,
+    resample,
+    waypoint_deviations,
+)
+
+SPACINGS = np.geomspace(1.0, 0.005, 80)
+CORNER_DEG = 20.0
+
+
+def _flat(points):
+    return np.column_stack([points, np.zeros(len(points))])
+
+
+def uniform_points(stroke, h):
+    """naive / snapped sampling: the stroke's own points, lines cut into parts <= h."""
+    pts, _ = resample(stroke, h)
+    return _flat(pts), np.arange(len(pts))
+
+
+def corner_points(stroke, h, fine=0.01):
+    """corners sampling: a fine polyline, with waypoints every ~h between corners."""
+    dense, index = resample(stroke, fine)
+    d = np.diff(stroke, axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
+    corners = [0, *(index[1:-1][turn > CORNER_DEG]), len(dense) - 1]
+    arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    way = {0}
+    for a, b in zip(corners[:-1], corners[1:], strict=True):
+        n = max(1, int(np.ceil((arc[b] - arc[a]) / h - 1e-9)))
+        for target in np.linspace(arc[a], arc[b], n + 1)[1:]:
+            way.add(a + int(np.abs(arc[a : b + 1] - target).argmin()))
+    return _flat(dense), np.array(sorted(way))
+
+
+def uniform(strokes, h, sampler, snap):
+    """(commands, worst deviation) of a uniform sampling of the pen-down strokes."""
+    commands, worst = 0, 0.0
+    for stroke in strokes:
+        if len(stroke) < 2:
+            continue
+        points, way = sampler(stroke, h)
+        poses = pen_poses(points)
+        regs = nearest_registers(poses) if snap else cart_cmd(poses)
+        commands += len(way) - 1
+        worst = max(worst, float(waypoint_deviations(points, regs, way).max()))
+    return commands, worst
+
+
+def coarsest(strokes, target, sampler, snap):
+    """(h, commands, worst) for the coarsest spacing whose worst deviation <= target."""
+    for h in SPACINGS:
+        commands, worst = uniform(strokes, h, sampler, snap)
+        if worst <= target:
+            return h, commands, worst
+    return None
+
+
+def main():
+    print("pen-down @STEP commands at tolerance 0.01 in, 4 in pictures at (7.5, 0) in")
+    head = (
+        f"{'picture':<10} {'plan':>5} {'worst in':>9} {'plan s':>7} | "
+        f"{'naive':>12} {'snapped':>12} {'corners':>12}"
+    )
+    print(head)
+    print("-" * len(head))
+    ratios = {"naive": [], "snapped": [], "corners": []}
+    for name in MENU:
+        strokes = place(SHAPES[name])
+        start = time.perf_counter()
+        plan = plan_drawing(strokes)
+        seconds = time.perf_counter() - start
+        planned, target = plan.counts()["draw"], plan.deviation
+        cells = []
+        for key, sampler, snap in (
+            ("naive", uniform_points, False),
+            ("snapped", uniform_points, True),
+            ("corners", corner_points, True),
+        ):
+            found = coarsest(strokes, target, sampler, snap)
+            if found is None:
+                cells.append(f"{'none':>12}")
+                continue
+            h, commands, _ = found
+            ratios[key].append(commands / planned)
+            cells.append(f"{commands:>5} {commands / planned:4.1f}x")
+        print(f"{name:<10} {planned:>5} {target:>9.5f} {seconds:>7.3f} | " + " ".join(cells))
+    print("-" * len(head))
+    means = "  ".join(f"{k} {np.mean(v):.1f}x" for k, v in ratios.items() if v)
+    print(f"mean ratio, uniform / plan: {means}  (goal >= 3x)")
+
+    palm = place(SHAPES["palm tree"])
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        plan = plan_drawing(palm)
+        times.append(time.perf_counter() - start)
+    print(
+        f"\nplanning the palm tree ({len(palm)} strokes, {len(plan)} moves): "
+        f"best {min(times) * 1e3:.0f} ms, median {np.median(times) * 1e3:.0f} ms of 5"
+    )
+
+
+if __name__ == "__main__":
+    main()
