@@ -152,7 +152,13 @@ class Teachmover:
     # --- the line ------------------------------------------------------------------------
 
     def close(self) -> None:
-        """Close the serial port."""
+        """Close the serial port (``with Teachmover(...) as arm:`` does it for you).
+
+        >>> arm = Teachmover("teachmover://sim?timescale=0")
+        >>> arm.close()
+        >>> arm._port.is_open
+        False
+        """
         self._port.close()
 
     def __enter__(self) -> Teachmover:
@@ -218,12 +224,23 @@ class Teachmover:
 
     @property
     def pose(self) -> str:
-        """The named pose the registers were zeroed at."""
+        """The named pose the registers were zeroed at.
+
+        >>> with Teachmover("teachmover://sim?timescale=0", pose="Cal Pt--") as arm:
+        ...     arm.pose, arm.registers, arm.cart_disp()[:3].round(2) + 0
+        ('Cal Pt--', (0, 0, 0, 0, 0, 0), array([2., 0., 3.]))
+        """
         return self._pose
 
     @property
     def speed(self) -> int:
-        """SP of the moves (0-245, larger is faster)."""
+        """SP of the moves (0-245, larger is faster); above 240 the arm loses steps.
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.speed = 190
+        ...     arm.speed
+        190
+        """
         return self._speed
 
     @speed.setter
@@ -232,7 +249,12 @@ class Teachmover:
 
     @property
     def steps(self) -> np.ndarray:
-        """Half-steps from Home the registers say the motors are at (as ``cart_cmd`` counts)."""
+        """Half-steps from Home the registers say the motors are at (as ``cart_cmd`` counts).
+
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        ...     arm.steps
+        array([   0, -522, 1159,  384,  384, 1159])
+        """
         return self._origin + np.asarray(self.registers, dtype=np.int64)
 
     def _squeeze_after(self, target, start=None) -> int:
@@ -299,7 +321,14 @@ class Teachmover:
         self._squeeze = squeeze
 
     def close_hand(self, speed=None) -> None:
-        """``@CLOSE``: close the hand until the grip switch closes, then re-read the registers."""
+        """``@CLOSE``: close the hand until the grip switch closes, then re-read the registers.
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.prel([0, 0, 0, 0, 0, 371])
+        ...     arm.close_hand()
+        ...     arm.registers
+        (0, 0, 0, 0, 0, 0)
+        """
         opening = max(self.registers[5] - self.registers[2], 0) + _arm.GRIP_STEPS_PER_INCH * 3
         sp = 245 if speed is None else speed
         line = protocol.close_cmd(speed, rc=self.rc)
@@ -326,6 +355,18 @@ class Teachmover:
         """``@SET``: hand control to the Teach Control until REC or MODE is pressed.
 
         Waits up to ``timeout`` seconds for that, then re-reads the registers.
+
+        >>> import threading
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     def student():                  # at the Teach Control
+        ...         while not arm.simulator.firmware.pendant:
+        ...             pass
+        ...         arm.simulator.jog(0, 50)    # the base key
+        ...         arm.simulator.press("REC")
+        ...     threading.Thread(target=student).start()
+        ...     arm.set_pendant()
+        ...     arm.registers
+        (50, 0, 0, 0, 0, 0)
         """
         self._command(protocol.set_cmd(speed, rc=self.rc), seconds=timeout, reply_chars=2)
         self._squeeze = 0
@@ -343,13 +384,26 @@ class Teachmover:
         self.rc = char
 
     def delay(self, n: int) -> None:
-        """``@DELAY``: the arm waits ``n`` units between the characters it sends."""
+        """``@DELAY``: the arm waits ``n`` units between the characters it sends (slow hosts).
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.delay(5)
+        ...     arm.simulator.firmware.delay
+        5
+        """
         self._command(protocol.delay_cmd(n, rc=self.rc), reply_chars=2)
 
     def qwrite(self, n: int, steps, speed=None) -> None:
         """``@QWRITE``: store program step ``n``: go to ``steps`` (half-steps from Home).
 
         The stored positions are absolute registers; the target is range-checked.
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.qwrite(0, [2000, 0, 0, 0, 0, 0])
+        Traceback (most recent call last):
+        ...
+        tmlib.kinematics.Unreachable: pose [-3.6692, 17.5484, 7.68, 0, 0, 0] needs the base at \
+101.8 deg, past its range of -90 to 90 deg (base angle theta1)
         """
         sp = self.speed if speed is None else speed
         target = [int(s) - int(o) for s, o in zip(steps, self._origin, strict=True)]
@@ -380,6 +434,13 @@ class Teachmover:
         """``@RUN``: run the stored program, then re-read the registers.
 
         The deadline comes from the steps this client wrote, or ``timeout`` seconds.
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.qwrite(0, [100, 0, 0, 0, 0, 0])
+        ...     arm.qwrite(1, [0, -100, 0, 0, 0, 0])
+        ...     arm.run_program()
+        ...     arm.registers
+        (0, -100, 0, 0, 0, 0)
         """
         if timeout is None:
             seconds, here = 0.0, list(self.registers)
@@ -426,6 +487,10 @@ class Teachmover:
 
         Inches and degrees, from the registers last read or moved to. While
         ``grip`` squeezes a block, the grip is the block's width.
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.cart_disp().round(3)      # Home, the hand shut
+        array([17.928,  0.   ,  7.68 ,  0.   ,  0.   ,  0.   ])
         """
         home = self.steps
         home[5] += self._squeeze
@@ -491,7 +556,12 @@ class Teachmover:
         return width
 
     def touching(self) -> bool:
-        """True if the pen's touch sensor (input 1, active low) is closed."""
+        """True if the pen's touch sensor (input 1, active low) is closed.
+
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        ...     arm.touching()                 # the pen rests on the paper, unpressed
+        False
+        """
         return self.read().inputs.closed(TOUCH_INPUT)
 
     def approach(self, step=APPROACH_STEP, max_travel=2.0, speed=None) -> np.ndarray:

@@ -69,7 +69,12 @@ def _wrap16(v: int) -> int:
 
 @dataclass
 class Motion:
-    """One coordinated move: every motor's half-steps spread evenly over its duration."""
+    """One coordinated move: every motor's half-steps spread evenly over its duration.
+
+    >>> m = Motion(0.0, 0.002, np.array([100, -50, 0, 0, 0, 0]), np.zeros(6, int), 245)
+    >>> m.end, m.done(0.1)[0]
+    (0.2, array([ 50, -25,   0,   0,   0,   0]))
+    """
 
     start: float
     period: float  #: seconds per half-step of the leading motor
@@ -80,6 +85,7 @@ class Motion:
 
     @property
     def end(self) -> float:
+        """Model time the move ends: the leading motor's half-steps times the period."""
         return self.start + float(np.abs(self.delta).max()) * self.period
 
     def done(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -99,7 +105,14 @@ class Job:
 
 
 class Firmware:
-    """The controller's state and command parser (see the module docstring)."""
+    """The controller's state and command parser (see the module docstring).
+
+    >>> fw = Firmware(baud=9600)
+    >>> fw.receive(b"@READ\\r", now=0.0)
+    >>> fw.advance(0.1)
+    >>> fw.take_output(0.1)
+    b'1\\r0,0,0,0,0,0,254\\r'
+    """
 
     def __init__(self, world: World | None = None, *, baud: int = 9600, rc: str = "@"):
         self.world = world if world is not None else World()
@@ -126,7 +139,13 @@ class Firmware:
     # --- the line ---------------------------------------------------------------------
 
     def receive(self, data: bytes, now: float) -> None:
-        """Bytes from the host, written at ``now``: they arrive one character time apart."""
+        """Bytes from the host, written at ``now``: they arrive one character time apart.
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@READ\\r", now=1.0)
+        >>> round(fw.quiet_time() - 1.0, 5)       # 6 characters at 9600 baud
+        0.00625
+        """
         for byte in data:
             arrival = max(now, self._rx_free) + self.char_time
             self._rx_free = arrival
@@ -144,7 +163,14 @@ class Firmware:
                 self._rx_overflow = True
 
     def take_output(self, now: float, size: int | None = None) -> bytes:
-        """Reply bytes that have fully arrived at the host by ``now`` (at most ``size``)."""
+        """Reply bytes that have fully arrived at the host by ``now`` (at most ``size``).
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@RESET\\r", now=0.0)
+        >>> fw.advance(1.0)
+        >>> fw.take_output(0.0085), fw.take_output(0.0095)    # 7 in, then 2 out
+        (b'1', b'\\r')
+        """
         out = bytearray()
         limit = math.inf if size is None else size
         while self._tx and self._tx[0][0] <= now and len(out) < limit:
@@ -152,7 +178,14 @@ class Firmware:
         return bytes(out)
 
     def pending_output(self, now: float) -> int:
-        """How many reply bytes have arrived by ``now`` and not been taken."""
+        """How many reply bytes have arrived by ``now`` and not been taken.
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@RESET\\r", now=0.0)
+        >>> fw.advance(1.0)
+        >>> fw.pending_output(0.0), fw.pending_output(1.0)
+        (0, 2)
+        """
         return sum(1 for t, _ in self._tx if t <= now)
 
     def _send(self, t: float, text: str) -> None:
@@ -168,7 +201,15 @@ class Firmware:
     # --- running --------------------------------------------------------------------
 
     def next_event(self) -> float:
-        """Model time of the next thing that will happen (math.inf if nothing will)."""
+        """Model time of the next thing that will happen (math.inf if nothing will).
+
+        >>> fw = Firmware()
+        >>> fw.next_event()
+        inf
+        >>> fw.receive(b"@RESET\\r", now=0.0)
+        >>> round(fw.next_event(), 5)               # its CR arrives
+        0.00729
+        """
         times = [math.inf]
         if self._tx:
             times.append(self._tx[0][0])
@@ -179,11 +220,26 @@ class Firmware:
         return min(times)
 
     def quiet_time(self) -> float:
-        """When everything scheduled so far is over (the line in, the line out, motion)."""
+        """When everything scheduled so far is over (the line in, the line out, motion).
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@RESET\\r", now=0.0)
+        >>> fw.advance(1.0)
+        >>> round(fw.quiet_time(), 5)               # 7 characters in, 2 out
+        0.00937
+        """
         return max(self._rx_free, self._tx_free, self._busy_until)
 
     def advance(self, now: float) -> None:
-        """Run every event up to model time ``now``, in time order."""
+        """Run every event up to model time ``now``, in time order.
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@STEP 200,10,0,0,0,0,0\\r", now=0.0)
+        >>> fw.advance(0.03); fw.registers[0]       # moving: registers change at the end
+        0
+        >>> fw.advance(1.0); fw.registers[0]
+        10
+        """
         while True:
             job = self._job
             if job is not None:
@@ -219,7 +275,13 @@ class Firmware:
     # --- keys and the outside world --------------------------------------------------
 
     def press(self, key: str, now: float) -> None:
-        """Press a Teach Control key at ``now`` (a name of ``KEYS``, or REC / MODE)."""
+        """Press a Teach Control key at ``now`` (a name of ``KEYS``, or REC / MODE).
+
+        >>> fw = Firmware()
+        >>> fw.press("SPEED", now=0.0)
+        >>> fw.last_key
+        13
+        """
         if key not in KEY_CODES and key not in HAND_BACK_KEYS:
             names = ", ".join([*KEY_CODES, *HAND_BACK_KEYS])
             raise ValueError(f"no Teach Control key {key!r}: the keys are {names}")
@@ -233,7 +295,15 @@ class Firmware:
             self._reply(now, 1)
 
     def jog(self, motor: int, steps: int, now: float) -> None:
-        """Move one motor by hand from the Teach Control (only while ``@SET`` is on)."""
+        """Move one motor by hand from the Teach Control (only while ``@SET`` is on).
+
+        >>> fw = Firmware()
+        >>> fw.receive(b"@SET\\r", now=0.0)
+        >>> fw.advance(1.0)
+        >>> fw.jog(0, 30, now=1.0)
+        >>> fw.registers
+        [30, 0, 0, 0, 0, 0]
+        """
         if not self.pendant:
             raise RuntimeError("the joint keys work only after @SET has handed over control")
         delta = np.zeros(6, dtype=np.int64)

@@ -50,6 +50,7 @@ class PtyServer:
         self._wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_w, False)
         self._stop = False
+        self._unsent = b""  # reply bytes the pty had no room for yet
         simulator.add_listener(self._wake)
         self._thread = threading.Thread(target=self._serve, name=f"tmlib-sim {self.device}")
         self._thread.daemon = True
@@ -64,12 +65,11 @@ class PtyServer:
     def _serve(self) -> None:
         sim = self.simulator
         while not self._stop:
-            due = sim.take()
-            if due:
-                self._send(due)
+            self._send(self._unsent + sim.take())
             wait = sim.wall_seconds_until_next_event()
+            writable = [self._master] if self._unsent else []
             ready, _, _ = select.select(
-                [self._master, self._wake_r], [], [], None if math.isinf(wait) else wait
+                [self._master, self._wake_r], writable, [], None if math.isinf(wait) else wait
             )
             if self._wake_r in ready:
                 os.read(self._wake_r, 4096)
@@ -84,13 +84,21 @@ class PtyServer:
                     sim.write(data)
 
     def _send(self, data: bytes) -> None:
+        # Replies wait (in order) while the pty's buffer is full, as a UART's would.
         try:
-            os.write(self._master, data)
+            sent = os.write(self._master, data) if data else 0
         except BlockingIOError:
-            pass  # nobody reads and the buffer is full: a real line would drop them too
+            sent = 0
+        self._unsent = data[sent:][-65536:]  # nobody reads for ever: keep the newest only
 
     def close(self) -> None:
-        """Stop serving and close the pseudo-terminal."""
+        """Stop serving and close the pseudo-terminal.
+
+        >>> server = PtyServer(Simulator(timescale=0))
+        >>> server.close()
+        >>> os.path.exists(server.device)      # the device is gone
+        False
+        """
         if self._stop:
             return
         self._stop = True
@@ -107,7 +115,15 @@ class PtyServer:
 
 
 def main(argv=None) -> int:
-    """The ``tmlib-sim`` command: serve a simulated Teachmover on a pseudo-terminal."""
+    """The ``tmlib-sim`` command: serve a simulated Teachmover on a pseudo-terminal.
+
+    Runs until SIGINT or SIGTERM; returns the exit status.
+
+    >>> main(["--pose", "Kitchen"])
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
     parser = argparse.ArgumentParser(
         prog="tmlib-sim",
         description="A simulated Microbot Teachmover on a pseudo-terminal. Prints the "

@@ -134,7 +134,11 @@ class World:
         return kinematics.cart_disp(self.motors)
 
     def pen_z(self) -> float:
-        """Height of the finger centre (the pen tip when the spring is relaxed), inches."""
+        """Height of the finger centre (the pen tip when the spring is relaxed), inches.
+
+        >>> round(World(start="Cal Pt--").pen_z(), 2)
+        3.0
+        """
         return float(self.pose()[2])
 
     def touching(self, z=None) -> bool:
@@ -146,15 +150,33 @@ class World:
         return self.pen and (self.pen_z() if z is None else z) <= PEN_CONTACT
 
     def touch_closed(self) -> bool:
-        """True if the pen's spring is pressed far enough to close its touch switch."""
+        """True if the pen's spring is pressed far enough to close its touch switch.
+
+        >>> w = World(start="Cal Pt")
+        >>> w.touch_closed()
+        False
+        >>> w.motors[1] += 30          # the shoulder lowers the pen 0.16 in into the paper
+        >>> w.touch_closed(), w.input_byte(0)   # input 1 goes low, as the grip's bit 0
+        (True, 252)
+        """
         return self.pen and self.pen_z() <= -PEN_SWITCH_TRAVEL
 
     def motor_opening(self) -> float:
-        """Finger opening the hand motor is at, inches ((J6 - J3) / 371)."""
+        """Finger opening the hand motor is at, inches ((J6 - J3) / 371).
+
+        >>> World(start=[0, 0, 100, 0, 0, 471]).motor_opening()
+        1.0
+        """
         return float(self.motors[5] - self.motors[2]) / _GRIP
 
     def block_between_fingers(self) -> Block | None:
-        """The block the fingers would close on, if any."""
+        """The block the fingers would close on, if any.
+
+        >>> w = World(start=[0, 0, 0, 0, 0, 742])          # Home, fingers 2 in apart
+        >>> w.blocks.append(Block(1.0, 17.9, 0, z=7.0))
+        >>> w.block_between_fingers()
+        Block(width=1.0, x=17.9, y=0, z=7.0)
+        """
         if self.held is not None:
             return self.held
         x, y, z = self.pose()[:3]
@@ -166,12 +188,20 @@ class World:
         return None
 
     def contact_width(self) -> float:
-        """Opening at which the grip switch closes: a block's width, or 0 (fingers shut)."""
+        """Opening at which the grip switch closes: a block's width, or 0 (fingers shut).
+
+        >>> World().contact_width()
+        0.0
+        """
         b = self.block_between_fingers()
         return 0.0 if b is None else b.width
 
     def grip_closed(self) -> bool:
-        """True if the grip switch is closed (the fingers press on something)."""
+        """True if the grip switch is closed (the fingers press on something).
+
+        >>> World().grip_closed(), World(start=[0, 0, 0, 0, 0, 100]).grip_closed()
+        (True, False)
+        """
         return self.motor_opening() <= self.contact_width() + 0.5 / _GRIP
 
     def close_steps(self) -> int:
@@ -193,6 +223,9 @@ class World:
 
         ``user_closed`` is a mask of user inputs closed from outside (a test or
         a widget); the grip switch (bit 0) and the touch switch (bit 1) add theirs.
+
+        >>> World(start=[0, 0, 0, 0, 0, 100]).input_byte(0b100)   # user input 2 closed
+        251
         """
         closed = user_closed
         if self.grip_closed():
@@ -203,30 +236,58 @@ class World:
 
     @property
     def ink(self) -> list[np.ndarray]:
-        """The pen's strokes on the paper: one (N, 2) array of (x, y) inches each."""
+        """The pen's strokes on the paper: one (N, 2) array of (x, y) inches each.
+
+        >>> w = World(start="Cal Pt")
+        >>> w.move([20, 0, 0, 0, 0, 0], [0] * 6, 200, 0.1, 200)
+        >>> w.ink[0][[0, -1]].round(3)
+        array([[5.003, 0.   ],
+               [5.003, 0.089]])
+        """
         return [np.array(s) for s in self._strokes if s]
 
     def clear_ink(self) -> None:
-        """Start on a fresh sheet of paper."""
+        """Start on a fresh sheet of paper.
+
+        >>> w = World(start="Cal Pt")
+        >>> w.move([20, 0, 0, 0, 0, 0], [0] * 6, 200, 0.1, 200)
+        >>> w.clear_ink()
+        >>> w.ink
+        []
+        """
         self._strokes = []
         self._inking = False
 
     # --- moving ------------------------------------------------------------------------
 
     def lost_steps(self, delta, sp: int) -> np.ndarray:
-        """How many of each motor's half-steps this move will lose (seeded draw)."""
+        """How many of each motor's half-steps this move will lose (seeded draw).
+
+        >>> w = World(seed=0)
+        >>> move = [1000, -1000, 0, 0, 0, 0]
+        >>> w.lost_steps(move, 240), w.lost_steps(move, 245)     # 2% at SP 245
+        (array([0, 0, 0, 0, 0, 0]), array([21, 17,  0,  0,  0,  0]))
+        """
         u = instability(sp)
         if not self.lose_steps or u == 0:
             return np.zeros(6, dtype=np.int64)
         return self.rng.binomial(np.abs(np.asarray(delta)), LOST_STEP_RATE * u * u)
 
     def begin_command(self) -> None:
-        """A motion command starts: a fresh microphone recording."""
+        """A motion command starts: a fresh microphone recording (see ``end_command``)."""
         self._audio = []
         self.last_lost = np.zeros(6, dtype=np.int64)
 
     def end_command(self) -> None:
-        """The motion command is over: its recording becomes ``last_audio``."""
+        """The motion command is over: its recording becomes ``last_audio``.
+
+        >>> w = World()
+        >>> w.begin_command()
+        >>> w.move([100, 0, 0, 0, 0, 0], [0] * 6, 240, 0.225, 444.4)
+        >>> w.end_command()
+        >>> len(w.last_audio)             # 0.225 s at 11025 Hz
+        2481
+        """
         self.last_audio = np.concatenate(self._audio) if self._audio else np.zeros(0)
 
     def move(self, delta, lost, sp: int, duration: float, rate: float, unstable=True) -> None:
@@ -235,6 +296,11 @@ class World:
         Inks the paper along the joint-interpolated path, records the sound of a
         move of ``duration`` seconds whose leading motor steps at ``rate`` per
         second, and carries or drops a held block.
+
+        >>> w = World(pen=False)
+        >>> w.move([100, -50, 0, 0, 0, 0], [3, 0, 0, 0, 0, 0], 245, 0.2, 500)
+        >>> w.motors, w.last_lost
+        (array([ 97, -50,   0,   0,   0,   0]), array([3, 0, 0, 0, 0, 0]))
         """
         delta = np.asarray(delta, dtype=np.int64)
         lost = np.minimum(np.asarray(lost, dtype=np.int64), np.abs(delta))
@@ -264,7 +330,14 @@ class World:
                 self._inking = False
 
     def grab(self) -> None:
-        """After ``@CLOSE``: if the fingers closed on a block, it is now held."""
+        """After ``@CLOSE``: if the fingers closed on a block, it is now held.
+
+        >>> w = World(start=[0, 0, 0, 0, 0, 371], pen=False)    # Home, 1 in open
+        >>> w.blocks.append(Block(1.0, 17.9, 0, z=7.0))
+        >>> w.grab()
+        >>> w.held
+        Block(width=1.0, x=17.9, y=0, z=7.0)
+        """
         b = self.block_between_fingers()
         if b is not None and self.grip_closed():
             self.held = b
@@ -283,7 +356,13 @@ class World:
             b.z = float(z) - b.width / 2
 
     def sound(self, duration: float, rate: float, u: float) -> np.ndarray:
-        """Microphone samples of a move: motor tone, room noise, and instability ``u``."""
+        """Microphone samples of a move: motor tone, room noise, and instability ``u``.
+
+        >>> w = World(seed=1)
+        >>> quiet, loud = w.sound(1.0, 444.4, 0.0), w.sound(1.0, 500.0, 1.0)
+        >>> len(quiet), bool(np.std(quiet) < 0.007 < np.std(loud))
+        (11025, True)
+        """
         n = int(round(duration * SAMPLE_RATE))
         if n == 0:
             return np.zeros(0)
