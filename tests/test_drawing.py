@@ -492,6 +492,13 @@ def test_each_stroke_is_lowered_drawn_and_lifted_in_order(plans, name):
     assert plan.moves[-1].stroke is None
 
 
+def test_strokes_that_meet_need_no_travel_and_no_move_is_empty():
+    placed = place([[(0, 0), (1, 0)], [(1, 0), (1, 1)]], size=2)
+    plan = plan_drawing(placed)
+    assert [m.kind for m in plan.moves if m.stroke == 1][0] == "lower"
+    assert (np.abs(plan.relative_steps()).sum(axis=1) > 0).all()
+
+
 def test_a_looser_tolerance_takes_fewer_moves_and_each_keeps_its_own():
     placed = place(SHAPES["heart"])
     counts = {}
@@ -562,7 +569,7 @@ def test_plots_draw_every_stroke_and_every_move(plans):
     plan = plans["palm tree"]
     ax = plot_plan(plan)
     drawn = plan.counts()["draw"] + plan.counts()["travel"]
-    assert len(ax.lines) == drawn + 2  # the sheet's outline and the waypoints
+    assert len(ax.lines) == drawn + 3  # and the sheet's outline, the waypoints, the dots
     assert ax.xaxis_inverted()
     plt.close("all")
 
