@@ -325,7 +325,12 @@ def to_frame(command: Command) -> bytes:
 
 
 def from_frame(buffer: bytes, offset: int = 0) -> tuple[Command, int]:
-    """The command at ``offset`` in ``buffer`` and the offset after it."""
+    """The command at ``offset`` in ``buffer`` and the offset after it.
+
+    >>> frame = to_frame(delete("/a"))
+    >>> from_frame(frame + frame, len(frame))[1] == 2 * len(frame)
+    True
+    """
     kind, n_path, n_key, n_data = _FRAME.unpack_from(buffer, offset)
     start = offset + _FRAME.size
     path = buffer[start : start + n_path].decode()
@@ -341,6 +346,11 @@ FRAME_HEADER_SIZE = _FRAME.size
 
 
 def frame_lengths(header: bytes) -> int:
-    """How many bytes follow a frame header (path, key and data together)."""
+    """How many bytes follow a frame header (path, key and data together).
+
+    >>> frame = to_frame(delete("/a"))
+    >>> frame_lengths(frame[:FRAME_HEADER_SIZE]) == len(frame) - FRAME_HEADER_SIZE
+    True
+    """
     _, n_path, n_key, n_data = _FRAME.unpack(header)
     return n_path + n_key + n_data

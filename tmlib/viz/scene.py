@@ -87,7 +87,14 @@ class ArmView:
         return self.windows[0]
 
     def add_window(self, window) -> None:
-        """Show this scene in one more window too (it gets the scene so far)."""
+        """Show this scene in one more window too (it gets the scene so far).
+
+        >>> view = ArmView()
+        >>> late = RecordingWindow()
+        >>> view.add_window(late)
+        >>> late.scene.commands() == view.window.scene.commands()
+        True
+        """
         window.send_commands(self.scene.commands())
         self.windows.append(window)
 
@@ -125,6 +132,11 @@ class ArmView:
 
         ``center`` (x, y) and ``size`` (along x, along y) in inches; ``grid``
         is the spacing of the grid lines (0 for none).
+
+        >>> view = ArmView(sheet=False)
+        >>> view.show_sheet(center=(8, 0), size=(6, 6))
+        >>> [p for p in view.scene.paths() if "sheet" in p]
+        ['/teachmover/sheet/paper', '/teachmover/sheet/grid', '/teachmover/sheet/cal_pt']
         """
         (cx, cy), (sx, sy) = _pair(center, "center"), _pair(size, "size")
         if sx <= 0 or sy <= 0 or grid < 0:
@@ -150,7 +162,13 @@ class ArmView:
         self._emit(out)
 
     def hide_sheet(self) -> None:
-        """Take the calibration sheet off the table."""
+        """Take the calibration sheet off the table.
+
+        >>> view = ArmView()
+        >>> view.hide_sheet()
+        >>> [p for p in view.scene.paths() if "sheet" in p]
+        []
+        """
         self._emit([cmd.delete(f"{ROOT}/sheet")])
 
     # --- poses -------------------------------------------------------------------------
@@ -203,7 +221,13 @@ class ArmView:
         self.show_pose(joints.steps_to_angles(s))
 
     def show_named(self, name: str) -> None:
-        """Pose the arm at a named pose of Figure 6-16: "Home", "Cal Pt" or "Cal Pt--"."""
+        """Pose the arm at a named pose of Figure 6-16: "Home", "Cal Pt" or "Cal Pt--".
+
+        >>> view = ArmView()
+        >>> view.show_named("Home")
+        >>> view.tool_point().round(3)       # stretched out, hand closed
+        array([17.928,  0.   ,  7.68 ])
+        """
         self.show_steps(kinematics.named_pose_steps(name))
 
     def show_cart(self, pos, roll_frame="arm") -> None:
@@ -218,7 +242,11 @@ class ArmView:
         self.show_steps(kinematics.cart_cmd(pos, roll_frame))
 
     def tool_point(self) -> np.ndarray:
-        """Where the pen's tip (the tool point of ``forward``) is now, inches."""
+        """Where the pen's tip (the tool point of ``forward``) is now, inches.
+
+        >>> ArmView().tool_point().round(3)   # Home
+        array([17.928,  0.   ,  7.68 ])
+        """
         return kinematics.forward(self.pose)[:3]
 
     # --- ink ---------------------------------------------------------------------------
@@ -253,7 +281,15 @@ class ArmView:
         return path
 
     def clear_ink(self) -> None:
-        """Remove every ink line (a fresh sheet)."""
+        """Remove every ink line (a fresh sheet).
+
+        >>> view = ArmView()
+        >>> view.add_ink([[5, 0], [6, 0]])
+        '/teachmover/ink/stroke0000'
+        >>> view.clear_ink()
+        >>> [p for p in view.scene.paths() if "/ink/" in p]
+        []
+        """
         self._ink_count = self._job_count = self._trail_count = 0
         self._trail = []
         self._emit([cmd.delete(f"{ROOT}/ink")])

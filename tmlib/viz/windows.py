@@ -52,7 +52,11 @@ VIEWER_DIR = _viewer_dir()
 
 @lru_cache(maxsize=1)
 def viewer_js() -> str:
-    """The source of meshcat's browser viewer, ``main.min.js`` (about 850 kB)."""
+    """The source of meshcat's browser viewer, ``main.min.js`` (about 850 kB).
+
+    >>> viewer_js().startswith("/*! For license information")
+    True
+    """
     return (VIEWER_DIR / "main.min.js").read_text(encoding="utf-8")
 
 
@@ -116,18 +120,37 @@ class RecordingWindow:
         self.scene = SceneState()
 
     def send_commands(self, commands) -> None:
-        """Keep ``commands`` (a list of ``Command``)."""
+        """Keep ``commands`` (a list of ``Command``).
+
+        >>> from tmlib.viz.commands import delete
+        >>> w = RecordingWindow()
+        >>> w.send_commands([delete("/a"), delete("/b")])
+        >>> [c.path for c in w.commands]
+        ['/a', '/b']
+        """
         self.commands.extend(commands)
         for c in commands:
             self.scene.apply(c)
 
     def clear(self) -> None:
-        """Forget everything recorded so far."""
+        """Forget everything recorded so far.
+
+        >>> from tmlib.viz.commands import delete
+        >>> w = RecordingWindow()
+        >>> w.send_commands([delete("/a")]); w.clear(); w.commands
+        []
+        """
         self.commands.clear()
         self.scene = SceneState()
 
     def to_html(self, path=None, title: str = "Teachmover") -> str:
-        """The scene as one self-contained HTML page; also written to ``path`` if given."""
+        """The scene as one self-contained HTML page; also written to ``path`` if given.
+
+        >>> from tmlib.viz import ArmView
+        >>> page = ArmView(RecordingWindow()).window.to_html()
+        >>> page.count("<script"), "<title>Teachmover</title>" in page
+        (3, True)
+        """
         page = static_html(self.scene.commands(), title=title)
         if path is not None:
             Path(path).write_text(page, encoding="utf-8")
