@@ -16,6 +16,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from tmlib import joints
 from tmlib.course import check, grade, notebook
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,6 +114,18 @@ def test_an_error_keeps_what_was_earned_and_says_where(capsys):
     assert ex.score == 1.0
     assert "✗ 0/2  your code raised AttributeError: 'int' object has no attribute 'upper'" in out
     assert "(in joint_angle, line " in out
+
+
+def test_an_error_inside_tmlib_is_placed_in_the_students_code(capsys):
+    def pitch_roll(j4, j5):
+        return joints.steps_to_angles([j4, j5])[3:5]  # raises inside tmlib.joints
+
+    def body(ex):
+        ex.close(pitch_roll(384, 384), [-1.5708, 0.0], points=3, msg="(P, R)")
+
+    _, out = _run_check(capsys, body)
+    assert "raised ValueError: motor steps must have 6 entries" in out
+    assert "(in pitch_roll, line " in out
 
 
 def test_points_that_do_not_add_up_are_the_instructors_error():
@@ -265,7 +278,7 @@ def _grade_nb(nb, tmp_path, name="submission.ipynb", **limits):
 
 def test_the_solution_scores_full_marks(solution, tmp_path):
     res = _grade_nb(solution, tmp_path)
-    assert res["output"] == f"Total: {POINTS_01:g}/{POINTS_01:g}"  # and no cell failed
+    assert res["output"] == f"Total: {POINTS_01:g}/{POINTS_01:g}", res  # and no cell failed
     assert res["score"] == POINTS_01
     assert [t["name"].split(":")[0] for t in res["tests"]] == [
         f"Exercise 1.{i}" for i in range(1, 6)
@@ -285,7 +298,7 @@ def test_the_release_has_no_solutions_and_scores_zero_without_crashing(solution,
     assert "follow = 200" not in text
     assert all(not c.get("outputs") for c in student.cells)
     res = grade.grade(written[0])
-    assert res["output"] == f"Total: 0/{POINTS_01:g}"  # no cell raised
+    assert res["output"] == f"Total: 0/{POINTS_01:g}", res  # no cell raised
     assert res["score"] == 0 and len(res["tests"]) == 5
     for t in res["tests"]:
         assert "(not done yet)" in t["output"].splitlines()[0], t

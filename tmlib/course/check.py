@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import traceback
 
 import numpy as np
@@ -81,12 +82,20 @@ def _is_not_done(value) -> bool:
     return value is None or value is Ellipsis
 
 
+# Frames in these folders are library code, not the student's: tmlib itself, and
+# everything installed with Python (numpy, the standard library, ...).
+_LIBRARY_DIRS = tuple(
+    {os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep}
+    | {os.path.abspath(p) + os.sep for p in (sys.prefix, sys.base_prefix)}
+)
+
+
 def _where_raised(tb) -> str:
-    """' (in joint_angle, line 12)' for the innermost frame outside numpy and this module."""
+    """' (in joint_angle, line 12)': the innermost frame of the student's own code."""
     frames = [
         f
         for f in traceback.extract_tb(tb)
-        if f.filename != __file__ and os.sep + "numpy" + os.sep not in f.filename
+        if not os.path.abspath(f.filename).startswith(_LIBRARY_DIRS)
     ]
     if not frames:
         return ""
