@@ -546,6 +546,17 @@ def test_bad_settings_are_refused(kwargs, message):
         plan_drawing(place(SHAPES["square"], size=1), **kwargs)
 
 
+def test_the_pen_is_held_at_the_same_opening_from_start_to_park():
+    placed = place(SHAPES["square"], size=1)
+    plan = plan_drawing(placed, grip=0.4)
+    openings = np.vstack([plan.start, plan.registers])
+    assert set(openings[:, 5] - openings[:, 2]) == {round(0.4 * arm.GRIP_STEPS_PER_INCH)}
+    # Cal Pt--'s place, with the pen in the hand
+    assert cart_disp(plan.start)[:3] == pytest.approx(arm.CAL_PT_MINUS[:3], abs=0.01)
+    with pytest.raises(ValueError, match="the start registers hold the hand 0.000 in open"):
+        plan_drawing(placed, grip=0.4, start=kinematics.named_pose_steps("Cal Pt"))
+
+
 def test_roll_and_grip_settings_reach_the_registers():
     placed = place(SHAPES["square"], size=1, center=(7, 2))
     plan = plan_drawing(placed, roll=30, roll_frame="cartesian", grip=0.4)

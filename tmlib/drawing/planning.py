@@ -418,15 +418,32 @@ class Plan:
         return pts.reshape(len(self.moves), samples, 3)
 
 
-def _pose_registers(pose, roll_frame):
+def _pose_registers(pose, roll_frame, grip, what):
+    """Registers of a start or park pose, holding the pen at opening ``grip``.
+
+    A named pose (Figure 6-16) is a place for the hand; the opening is the
+    pen's. Given registers must hold the hand at that opening already.
+    """
+    opening = round(grip * arm.GRIP_STEPS_PER_INCH)
     if pose is None:
         return None
     if isinstance(pose, str):
-        return kinematics.named_pose_steps(pose, roll_frame=roll_frame)
+        r = kinematics.named_pose_steps(pose, roll_frame=roll_frame)  # checks the name
+        if pose != "Home":
+            held = list(arm.CARTESIAN_POSES[pose][:5]) + [grip]
+            r = cart_cmd(held, roll_frame)
+        r[5] = r[2] + opening
+        return r
     r = np.asarray(pose)
     if r.shape != (6,) or not np.issubdtype(r.dtype, np.integer):
         raise ValueError(
-            f"a start or park pose is a name {arm.POSE_NAMES} or 6 integer registers, got {pose!r}"
+            f"a {what} pose is a name {arm.POSE_NAMES} or 6 integer registers, got {pose!r}"
+        )
+    if r[5] - r[2] != opening:
+        raise ValueError(
+            f"the {what} registers hold the hand {(r[5] - r[2]) / arm.GRIP_STEPS_PER_INCH:.3f} "
+            f"in open (J6 - J3 = {r[5] - r[2]}), but grip={grip:g} in ({opening} half-steps): "
+            "the plan would open or close the hand on the pen; pass the grip it holds"
         )
     return r.astype(np.int64)
 
@@ -475,13 +492,15 @@ def plan_drawing(
     """Plan a placed drawing (strokes in inches, arm frame; see ``place``) as moves.
 
     The pen is straight down (pitch -90 deg) with the given ``roll`` (in
-    ``roll_frame``, 'arm' or 'cartesian', Figure 6-13) and ``grip`` opening
-    (inches; 0 is the hand closed, as at Cal Pt). The plan starts from the
-    registers of ``start`` (a named pose of Figure 6-16, or 6 integer
-    registers; None starts above the first stroke), travels ``clearance``
-    inches above the paper between strokes, and ends at ``park`` (None stays
-    above the last stroke). Every pen-down point is checked first: an
-    ``Unreachable`` names the first that is not, in ``cart_cmd``'s words.
+    ``roll_frame``, 'arm' or 'cartesian', Figure 6-13), held at the ``grip``
+    opening (inches; 0 is the hand closed, as at Cal Pt), which every move
+    keeps. The plan starts from the registers of ``start`` (a named pose of
+    Figure 6-16, with the hand at ``grip``; or 6 integer registers, which must
+    hold the hand at ``grip``; None starts above the first stroke), travels
+    ``clearance`` inches above the paper between strokes, and ends at
+    ``park`` (the same choices; None stays above the last stroke). Every
+    pen-down point is checked first: an ``Unreachable`` names the first that
+    is not, in ``cart_cmd``'s words.
 
     >>> from tmlib.drawing import SHAPES, place
     >>> p = plan_drawing(place(SHAPES["circle"]))
@@ -523,7 +542,7 @@ def plan_drawing(
             raise Unreachable(f"{what}: {problem}")
         moves.append(Move(tuple(int(v) for v in b), "travel", stroke, float("nan")))
 
-    start_regs = _pose_registers(start, roll_frame)
+    start_regs = _pose_registers(start, roll_frame, grip, "start")
     up = float(clearance)
     previous = None  # the point above the last stroke's end
     for k, s in enumerate(strokes):
@@ -544,7 +563,7 @@ def plan_drawing(
         previous = np.array([*s[-1], up])
         follow(np.array([[*s[-1], 0.0], previous]), "lift", k, tolerance, f"lifting off {k}")
     if park is not None:
-        jump(_pose_registers(park, roll_frame), None, "the move to the park pose")
+        jump(_pose_registers(park, roll_frame, grip, "park"), None, "the move to the park pose")
     return Plan(
         start=tuple(int(v) for v in start_regs),
         moves=tuple(moves),
