@@ -5,6 +5,8 @@ import math
 import os
 import re
 import runpy
+import subprocess
+import sys
 import threading
 import time
 import tty
@@ -20,6 +22,7 @@ from tmlib.client import (
     ApproachFailed,
     BadReply,
     CommandRefused,
+    PortError,
     ReplyTimeout,
     Stopped,
     TeachmoverError,
@@ -246,6 +249,19 @@ def test_silent_port_times_out_naming_command_and_port():
     finally:
         os.close(master)
         os.close(slave)
+
+
+def test_missing_port_is_a_clear_error():
+    with pytest.raises(PortError, match="cannot open /dev/ttyTEACHMOVER9: .*list_ports"):
+        Teachmover("/dev/ttyTEACHMOVER9")
+    with pytest.raises(PortError, match="unknown option 'speed'"):
+        Teachmover("teachmover://sim?speed=3")
+
+
+def test_tmlib_and_protocol_import_without_pyserial():
+    code = "import sys, tmlib, tmlib.protocol; print('serial' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_garbled_reply():

@@ -18,7 +18,8 @@ joint ranges and the workspace before a byte is sent (``Unreachable``).
 Errors all derive from ``TeachmoverError``: ``CommandRefused`` (reply 0, names
 the line), ``Stopped`` (reply 2: the registers are re-read first, so the
 client's idea of the position is the arm's), ``ReplyTimeout`` (names the line
-and the port), ``BadReply`` (a reply that is not the protocol's).
+and the port), ``BadReply`` (a reply that is not the protocol's), ``PortError``
+(the port cannot be opened), ``ApproachFailed``.
 
 >>> with Teachmover("teachmover://sim?timescale=0&pen=0") as arm:
 ...     arm.pabs(cart_cmd([5, 0, 1, -90, 0, 2]))
@@ -50,6 +51,7 @@ __all__ = [
     "ReplyTimeout",
     "BadReply",
     "ApproachFailed",
+    "PortError",
     "Unreachable",
     "SIM_URL",
     "decode",
@@ -103,6 +105,10 @@ class BadReply(TeachmoverError):
     """A reply that is not the protocol's (wrong baud rate? another device?)."""
 
 
+class PortError(TeachmoverError):
+    """The serial port could not be opened."""
+
+
 class ApproachFailed(TeachmoverError):
     """``approach`` did not find the surface (or could not lift off it)."""
 
@@ -130,17 +136,23 @@ class Teachmover:
         self._buf = bytearray()
         self._squeeze = 0  # half-steps the hand motor is driven past the grip switch
         self._program = {}  # step number -> (SP, register targets), for @RUN's deadline
-        self._port = serial.serial_for_url(
-            self.port_name,
-            baudrate=9600,
-            bytesize=serial.EIGHTBITS,
-            parity=serial.PARITY_NONE,
-            stopbits=serial.STOPBITS_ONE,
-            xonxoff=False,
-            rtscts=False,
-            timeout=_POLL,
-            write_timeout=self.timeout,
-        )
+        try:
+            self._port = serial.serial_for_url(
+                self.port_name,
+                baudrate=9600,
+                bytesize=serial.EIGHTBITS,
+                parity=serial.PARITY_NONE,
+                stopbits=serial.STOPBITS_ONE,
+                xonxoff=False,
+                rtscts=False,
+                timeout=_POLL,
+                write_timeout=self.timeout,
+            )
+        except (serial.SerialException, ValueError) as e:
+            raise PortError(
+                f"cannot open {self.port_name}: {e} (python -m serial.tools.list_ports lists "
+                f"the serial ports; Teachmover(None) is the simulated arm)"
+            ) from None
         #: The ``tmlib.sim.Simulator`` behind the port, or None on a real arm.
         self.simulator = getattr(self._port, "simulator", None)
         try:
