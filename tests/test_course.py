@@ -377,7 +377,7 @@ def test_a_hanging_cell_is_interrupted_and_the_rest_graded(tmp_path):
             "--out",
             str(out),
             "--cell-timeout",
-            "3",
+            "5",
             "--timeout",
             "60",
         ],
@@ -391,7 +391,7 @@ def test_a_hanging_cell_is_interrupted_and_the_rest_graded(tmp_path):
     tests = _by_name(res)
     assert tests["Exercise 8.1"]["score"] == 0
     assert "stopped by KeyboardInterrupt" in tests["Exercise 8.1"]["output"]
-    assert "stopped at the time limit of 3 s" in tests["Exercise 8.1"]["output"]
+    assert "stopped at the time limit of 5 s" in tests["Exercise 8.1"]["output"]
     assert tests["Exercise 8.2"]["score"] == 2
     assert "Total: 2/3" in run.stdout and "results written to" in run.stdout
 
@@ -401,10 +401,10 @@ def test_a_kernel_that_ignores_interrupts_is_stopped_at_the_total_limit(tmp_path
         "import signal\n\n\ndef spin():\n    signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
         "    while True:\n        pass"
     )
-    res = _grade_nb(nb, tmp_path, cell_timeout=2, total_timeout=4)
+    res = _grade_nb(nb, tmp_path, cell_timeout=3, total_timeout=6)
     tests = _by_name(res)
     assert res["score"] == 0
-    assert "the kernel was stopped at the total time limit of 4 s, in cell 3" in res["output"]
+    assert "the kernel was stopped at the total time limit of 6 s, in cell 3" in res["output"]
     assert tests["Exercise 8.2"]["output"].startswith("not run: the kernel was stopped")
 
 

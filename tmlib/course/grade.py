@@ -52,6 +52,7 @@ def _client(nb, cwd, timeout, **kwargs):
         timeout=timeout,
         kernel_name="python3",
         record_timing=False,
+        startup_timeout=120,  # a loaded grading machine can be slow to start a kernel
         resources={"metadata": {"path": str(cwd)}},
         **kwargs,
     )
