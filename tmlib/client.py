@@ -33,6 +33,7 @@ array([  5.  ,   0.  ,   0.88, -90.  ,   0.  ,   0.  ])
 from __future__ import annotations
 
 import time
+import urllib.parse
 
 import numpy as np
 import serial
@@ -121,14 +122,20 @@ class Teachmover:
     """A Teachmover on ``port`` (see the module docstring).
 
     ``pose`` names where the arm was when its registers were last zeroed (at
-    power-on or ``@RESET``); ``speed`` is the SP of moves (0-245, larger is
-    faster); ``timeout`` is the slack in seconds added to every reply's
-    expected time.
+    power-on or ``@RESET``); with ``port=None`` the simulated arm stands there.
+    ``speed`` is the SP of moves (0-245, larger is faster); ``timeout`` is the
+    slack in seconds added to every reply's expected time.
+
+    >>> with Teachmover(pose="Cal Pt") as arm:      # the simulator, in real time
+    ...     arm.port_name, arm.simulator.world.touching()
+    ('teachmover://sim?pose=Cal%20Pt', True)
     """
 
     def __init__(self, port=None, *, pose="Home", speed=DEFAULT_SPEED, timeout=2.0):
-        self.port_name = SIM_URL if port is None else str(port)
         self._origin = kinematics.named_pose_steps(pose)
+        if port is None:  # the simulated arm, standing where the client is told it stands
+            port = SIM_URL if pose == "Home" else f"{SIM_URL}?pose={urllib.parse.quote(pose)}"
+        self.port_name = str(port)
         self._pose = pose
         self.speed = speed
         self.timeout = float(timeout)
@@ -183,6 +190,7 @@ class Teachmover:
         return f"Teachmover({self.port_name!r}, pose={self._pose!r}, speed={self.speed})"
 
     def _deadline(self, line: str, seconds: float, reply_chars: int) -> float:
+        """Wall seconds to wait for the reply to ``line``: its expected time, with slack."""
         model = seconds + protocol.wire_time(len(line) + reply_chars)
         scale = 1.0 if self.simulator is None else self.simulator.timescale
         return self.timeout + 1.5 * model * scale
@@ -201,12 +209,15 @@ class Teachmover:
                 raise ReplyTimeout(command, self.port_name, allowed, bytes(self._buf))
             self._buf += self._port.read(max(1, self._port.in_waiting))
 
-    def _command(self, line: str, *, seconds=0.0, data_lines=0, reply_chars=24):
-        """Send ``line``; return (status, data lines). Raises on 0; 2 is the caller's."""
+    def _command(self, line: str, *, seconds=0.0, data_lines=0, reply_chars=24, wait=0.0):
+        """Send ``line``; return (status, data lines). Raises on 0; 2 is the caller's.
+
+        ``seconds`` is the arm's expected time (scaled with a simulator's time
+        scale), ``wait`` wall seconds for a person (the Teach Control)."""
         command = _line_text(line)
         self._buf.clear()
         self._port.reset_input_buffer()  # a late reply to an earlier line is stale now
-        allowed = self._deadline(line, seconds, reply_chars)
+        allowed = self._deadline(line, seconds, reply_chars) + wait
         t0 = time.monotonic()
         self._port.write(line.encode("ascii"))
         data = []
@@ -380,7 +391,7 @@ class Teachmover:
         ...     arm.registers
         (50, 0, 0, 0, 0, 0)
         """
-        self._command(protocol.set_cmd(speed, rc=self.rc), seconds=timeout, reply_chars=2)
+        self._command(protocol.set_cmd(speed, rc=self.rc), wait=timeout, reply_chars=2)
         self._squeeze = 0
         self.read()
 
