@@ -273,10 +273,12 @@ def test_microphone_louder_and_noisier_when_fast():
 def test_pen_touches_the_table_and_inks_its_path():
     sim = fast(pose="Cal Pt", lost_steps=False)  # pen tip on the paper at (5, 0)
     assert sim.world.touching() and not sim.world.touch_closed()
-    start = kinematics.named_pose_steps("Cal Pt")
-    # press down: the spring gives until the touch switch closes (input 1 goes low)
-    down = kinematics.cart_cmd([5, 0, 0.5, -90, 0, 0]) - start
-    below = np.rint((start - (start + down)) * 0.2).astype(int)  # 0.1 in below the paper
+    # press down: the spring gives until the touch switch closes (input 1 goes low).
+    # A fifth of the steps from z = 0.5 in down to the paper: about 0.1 in further down.
+    half_inch = kinematics.cart_cmd([5, 0, 0, -90, 0, 0]) - kinematics.cart_cmd(
+        [5, 0, 0.5, -90, 0, 0]
+    )
+    below = np.rint(half_inch * 0.2).astype(int)
     talk(sim, "@STEP 200," + ",".join(map(str, below)))
     assert sim.world.pen_z() < -PEN_SWITCH_TRAVEL
     assert protocol.parse_read(talk(sim, "@READ")[1]).inputs.closed(TOUCH_INPUT)
@@ -301,8 +303,9 @@ def test_a_block_stops_the_fingers_and_moves_with_the_hand():
     talk(sim, "@STEP 200," + ",".join(map(str, open_hand)))
     block = sim.place_block(1.25, 5.0, 0.0)
     assert talk(sim, "@CLOSE", "@READ")[0] == "1"
-    width = (np.array(sim.true_steps)[5] - np.array(sim.true_steps)[2]) / 371
-    assert width == pytest.approx(1.25, abs=1 / 371)
+    k = sim.registers
+    assert (k[5] - k[2]) / 371 == pytest.approx(1.25, abs=1 / 371)  # the registers measure it
+    assert sim.world.motor_opening() == pytest.approx(1.25, abs=1 / 371)
     assert sim.world.held is block
     # lift 2 in and swing 30 degrees: the block goes along, then drops when the hand opens
     lift = kinematics.cart_cmd(
