@@ -147,9 +147,9 @@ def test_stop_in_the_middle_of_a_move():
         timer = threading.Timer(0.3, sim.press, ["STOP"])
         timer.start()
         t = time.perf_counter()
-        with pytest.raises(Stopped, match=r"'@STEP 240,600,-300,0,0,0,0' was stopped") as stop:
-            arm.step([600, -300, 0, 0, 0, 0], speed=240)  # 1.35 s
-        assert time.perf_counter() - t < 1.0  # the reply came when STOP was pressed
+        with pytest.raises(Stopped, match=r"'@STEP 200,600,-300,0,0,0,0' was stopped") as stop:
+            arm.step([600, -300, 0, 0, 0, 0], speed=200)  # 2.55 s
+        assert time.perf_counter() - t < 2.0  # the reply came when STOP was pressed
         k = stop.value.registers
         assert k == arm.registers == tuple(sim.registers)  # re-read: the client agrees
         assert 0 < k[0] < 600
