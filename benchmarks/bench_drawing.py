@@ -4,7 +4,7 @@ For every picture of the menu (Figure 6-1) at the default placement (4 in,
 centred at x 7.5 in), ``plan_drawing`` plans the pen-down moves at the
 default tolerance, 0.01 in, and reports the worst deviation d it reached.
 Uniform sampling then gets the same job: each stroke is sampled every h
-inches, the coarsest h (of 80, from 1 in down to 0.005 in) whose worst
+inches, the coarsest h (of 60, from 1 in down to 0.005 in) whose worst
 deviation is at most d, and its moves are counted. Three samplers, from the
 simplest to the strongest:
 
@@ -17,7 +17,8 @@ simplest to the strongest:
   (it may skip the points of a smooth curve, as the planner does).
 
 Goal (issue): at least 3x fewer commands than uniform sampling at the same
-worst-case deviation. Every deviation is measured the same way
+worst-case deviation. A second table sums the six pictures at other
+tolerances. Every deviation is measured the same way
 (``waypoint_deviations``: both ways between the pen's joint-interpolated
 curve and the stroke). Planning time is the best of 5 runs for the palm tree.
 
@@ -40,7 +41,8 @@ from tmlib.drawing import (
     waypoint_deviations,
 )
 
-SPACINGS = np.geomspace(1.0, 0.005, 80)
+SPACINGS = np.geomspace(1.0, 0.005, 60)
+TOLERANCES = (0.0075, 0.01, 0.02, 0.05)
 CORNER_DEG = 20.0
 
 
@@ -125,6 +127,30 @@ def main():
     print("-" * len(head))
     means = "  ".join(f"{k} {np.mean(v):.1f}x" for k, v in ratios.items() if v)
     print(f"mean ratio, uniform / plan: {means}  (goal >= 3x)")
+
+    print("\nall six pictures, pen-down commands by tolerance (uniform at the plan's worst)")
+    print(f"{'tolerance':>9} {'plan':>5} {'naive':>12} {'corners':>12}")
+    for tol in TOLERANCES:
+        planned = naive = corners = 0
+        for name in MENU:
+            strokes = place(SHAPES[name])
+            plan = plan_drawing(strokes, tolerance=tol)
+            planned += plan.counts()["draw"]
+            found = [
+                coarsest(strokes, plan.deviation, sampler, snap)
+                for sampler, snap in ((uniform_points, False), (corner_points, True))
+            ]
+            if None in found:
+                naive = corners = None
+                break
+            naive, corners = naive + found[0][1], corners + found[1][1]
+        if naive is None:
+            print(f"{tol:>9g} {planned:>5}   (no uniform spacing reaches the plan's worst)")
+            continue
+        print(
+            f"{tol:>9g} {planned:>5} {naive:>5} {naive / planned:4.1f}x "
+            f"{corners:>5} {corners / planned:4.1f}x"
+        )
 
     palm = place(SHAPES["palm tree"])
     times = []
