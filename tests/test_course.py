@@ -17,7 +17,7 @@ import nbformat
 import pytest
 
 from tmlib import joints
-from tmlib.course import check, grade, notebook
+from tmlib.course import check, cli, grade, notebook
 
 ROOT = Path(__file__).resolve().parents[1]
 NB01 = ROOT / "notebooks" / "01_forward_kinematics.ipynb"
@@ -416,3 +416,32 @@ def test_a_dead_kernel_is_reported_and_later_exercises_score_zero(tmp_path):
     assert tests["Exercise 8.1"]["score"] == 1
     assert tests["Exercise 8.2"]["output"] == "not run: the kernel died in cell 4."
     assert res["output"].endswith("The run stopped early: the kernel died in cell 4.")
+
+
+# --- the command line -------------------------------------------------------------------------
+
+
+def test_release_on_the_command_line(tmp_path, capsys):
+    assert cli.main(["release", str(NB01), str(tmp_path / "out")]) == 0
+    assert capsys.readouterr().out == f"released {tmp_path / 'out' / NB01.name}\n"
+    assert cli.main(["release", str(tmp_path / "nothing"), str(tmp_path / "out")]) == 1
+    assert "is neither a directory of notebooks nor a notebook" in capsys.readouterr().err
+
+
+def test_execute_saves_outputs_without_timings_and_keeps_a_failing_notebook(tmp_path, capsys):
+    good, bad = tmp_path / "good.ipynb", tmp_path / "bad.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(cells=[_code("print(6 * 7)")]), good)
+    nbformat.write(nbformat.v4.new_notebook(cells=[_code("1 / 0")]), bad)
+    before = bad.read_text()
+    assert cli.main(["execute", str(good)]) == 0
+    cell = nbformat.read(good, as_version=4).cells[0]
+    assert cell.outputs[0]["text"] == "42\n" and "execution" not in cell.metadata
+    assert cli.main(["execute", str(bad)]) == 1
+    assert "ZeroDivisionError" in capsys.readouterr().err
+    assert bad.read_text() == before
+
+
+def test_the_checks_import_light():
+    code = "import sys, tmlib.course.check; print({'nbclient', 'nbformat'} & set(sys.modules))"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout == "set()\n"
