@@ -492,6 +492,20 @@ def test_animation_inks_only_where_the_pen_touches():
     assert all(a["clip"]["tracks"][0]["keys"][0] == {"time": 0.0, "value": False} for a in clips)
 
 
+def test_a_new_animation_shows_all_of_the_last_ones_ink():
+    q, _ = drawing_job()
+    view = ArmView()
+    view.animate(q)
+    first = [p.rsplit("/", 1)[0] for p in view.scene.paths() if "/ink/job0000/" in p]
+    view.animate(q[::-1])
+    shown = {
+        c.path
+        for c in view.scene.commands()
+        if c.kind == "set_property" and c.key == "visible" and c.unpack()["value"] is True
+    }
+    assert first and shown == set(first)
+
+
 def test_animation_with_the_pen_up_leaves_no_ink():
     q, _ = drawing_job()
     lifted = kinematics.forward(q)
@@ -541,6 +555,9 @@ def test_animate_steps_and_bad_input():
         a.animate(q[:1])
     with pytest.raises(ValueError, match="fps"):
         a.animate(q, fps=0)
+    with pytest.raises(ValueError, match="fps"):
+        a.animate(q, fps=float("nan"))
+    assert a.animate(q, fps=np.float32(20)) == pytest.approx((len(q) - 1) / 20)
     with pytest.raises(ValueError, match="repetitions"):
         a.animate(q, repetitions=0)
 
@@ -627,12 +644,25 @@ def gone(pid, timeout=10.0):
     return False
 
 
-async def receive(url, count, timeout=10.0):
+async def open_tab(url):
     import tornado.websocket
 
-    conn = await tornado.websocket.websocket_connect(url.replace("http://", "ws://") + "ws")
-    messages = [await asyncio.wait_for(conn.read_message(), timeout) for _ in range(count)]
-    return conn, messages
+    return await tornado.websocket.websocket_connect(url.replace("http://", "ws://") + "ws")
+
+
+async def read_until_scene(tab, expected, timeout=10.0):
+    """Read a tab's messages until they add up to the scene ``expected``.
+
+    A tab that connects while the server is still reading earlier commands
+    gets part of the scene at once and the rest as it comes: either way it
+    must end up with the whole scene.
+    """
+    state, want = cmd.SceneState(), [c.data for c in expected]
+    while [c.data for c in state.commands()] != want:
+        data = await asyncio.wait_for(tab.read_message(), timeout)
+        d = umsgpack.unpackb(data)
+        state.apply(cmd.Command(d["type"], d.get("path", ""), d.get("property", ""), data))
+    return state
 
 
 def test_server_listens_on_loopback_only_and_closes_cleanly():
@@ -661,21 +691,23 @@ def test_server_sends_the_scene_to_tabs_old_and_new():
     with ServerWindow(port=0) as server:
         record = RecordingWindow()
         view = ArmView(server, record, sheet=False)
-        scene = [c.data for c in view.scene.commands()]
 
         async def first_tab():
-            tab, got = await receive(server.url, len(scene))
-            assert got == scene  # a new tab gets the scene so far ...
+            tab = await open_tab(server.url)
+            await read_until_scene(tab, view.scene.commands())  # a new tab gets the scene ...
             view.show_pose([0.2, 0.6, -0.9, -1.0, 0.3, 1.0])  # ... then each change as it comes
             return [await asyncio.wait_for(tab.read_message(), 10) for _ in PART_NAMES]
 
         assert asyncio.run(first_tab()) == [c.data for c in record.commands[-len(PART_NAMES) :]]
 
         async def later_tab():
-            _, got = await receive(server.url, len(view.scene.commands()))
-            return got
+            tab = await open_tab(server.url)
+            await read_until_scene(tab, view.scene.commands())
+            # ... and nothing more: the scene was all there was.
+            with pytest.raises(asyncio.TimeoutError):
+                await asyncio.wait_for(tab.read_message(), 0.5)
 
-        assert asyncio.run(later_tab()) == [c.data for c in view.scene.commands()]
+        asyncio.run(later_tab())
 
 
 def test_server_stops_when_its_parent_dies():

@@ -18,6 +18,7 @@ array([5., 0., 0.])
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -73,6 +74,7 @@ class ArmView:
         self._packer = cmd.TransformPacker(_paths())
         self._ink_count = self._job_count = self._trail_count = 0
         self._trail = []  # points of the trail piece being drawn, in pairs
+        self._hidden_ink = []  # ink the last animation hides until the pen gets there
         self.pose = np.zeros(6)
         self._emit(self._setup(pen))
         if sheet:
@@ -291,7 +293,7 @@ class ArmView:
         []
         """
         self._ink_count = self._job_count = self._trail_count = 0
-        self._trail = []
+        self._trail, self._hidden_ink = [], []
         self._emit([cmd.delete(f"{ROOT}/ink")])
 
     # --- animation ---------------------------------------------------------------------
@@ -316,7 +318,7 @@ class ArmView:
         q = _joint_vectors(frames, "frames")
         if q.ndim != 2 or len(q) < 2:
             raise ValueError(f"an animation needs (N, 6) frames with N >= 2, got shape {q.shape}")
-        if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
+        if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not 0 < fps < math.inf:
             raise ValueError(f"fps must be a positive number, got {fps!r}")
         transforms = arm_transforms(q)
         times = cmd.float32_array(np.arange(len(q)))
@@ -340,7 +342,9 @@ class ArmView:
                 },
             ]
             clips.append(_clip(path, fps, tracks))
-        out = []
+        # A new animation stops the last one, maybe before it showed all its ink.
+        out = [cmd.set_property(p, "visible", True) for p in self._hidden_ink]
+        self._hidden_ink = []
         if ink:
             ink_commands, ink_clips = self._job_ink(transforms[:, _PEN, :3, 3], fps)
             out += ink_commands
@@ -399,6 +403,7 @@ class ArmView:
             keys = [{"time": 0.0, "value": False}, {"time": appear, "value": True}]
             track = {"name": ".visible", "type": "bool", "keys": keys}
             clips.append(_clip(path, fps, [track]))
+            self._hidden_ink.append(path)
         return out, clips
 
 
