@@ -304,45 +304,49 @@ def test_the_release_has_no_solutions_and_scores_zero_without_crashing(solution,
         assert "(not done yet)" in t["output"].splitlines()[0], t
 
 
-def test_wrong_answers_score_partial_credit_with_the_right_message(solution, tmp_path):
+@pytest.fixture(scope="module")
+def flawed(solution, tmp_path_factory):
+    """Notebook 01 handed in with three wrong answers, a deleted check cell and a crash."""
     nb = nbformat.from_dict(json.loads(json.dumps(solution)))
+    nb.metadata["tmlib_course"] = notebook.release_notebook(nb).metadata["tmlib_course"]
     _replace(nb, '"elbow": -1}', '"elbow": 1}')  # a sign slip on one motor
     _replace(nb, "follow = 200", "follow = 0")  # the hand motor left alone
-    _replace(
+    _replace(  # math.sin: right for numbers, a TypeError for arrays
         nb,
         "    z = arm.H + arm.L",
         "    import math\n    z = arm.H + arm.L * math.sin(theta2) + 0 * arm.L",
     )
-    res = _by_name(_grade_nb(nb, tmp_path))
-
-    assert res["Exercise 1.1"]["score"] == 2
-    assert (
-        "✗ 0/1  elbow at 1159 half-steps is off by 3.503 (got 1.751, expected -1.751): "
-        "check the sign: Eqns 2-3 say theta = -J" in res["Exercise 1.1"]["output"]
-    )
-    assert res["Exercise 1.3"]["score"] == 2
-    assert (
-        "the hand motor must move too: its cable runs over the elbow"
-        in (res["Exercise 1.3"]["output"])
-    )
-    assert res["Exercise 1.4"]["score"] == 3  # scalars pass; the array case raises
-    assert "your code raised TypeError" in res["Exercise 1.4"]["output"]
-    assert "(in forward_xyz, line " in res["Exercise 1.4"]["output"]
-    assert res["Exercise 1.2"]["score"] == 3 and res["Exercise 1.5"]["score"] == 4
-
-
-def test_a_crash_and_a_deleted_check_still_give_results(solution, tmp_path):
-    nb = nbformat.from_dict(json.loads(json.dumps(solution)))
-    nb.metadata["tmlib_course"] = notebook.release_notebook(nb).metadata["tmlib_course"]
     del nb.cells[_cell_index(nb, 'check.exercise("1.2"')]
     nb.cells.insert(_cell_index(nb, "def forward_xyz") + 1, _code("1 / 0"))
-    res = _grade_nb(nb, tmp_path)
-    tests = _by_name(res)
-    assert res["score"] == POINTS_01 - 3
+    res = _grade_nb(nb, tmp_path_factory.mktemp("flawed"))
+    return res, _by_name(res)
+
+
+def test_wrong_answers_score_partial_credit_with_the_right_message(flawed):
+    _, tests = flawed
+    assert tests["Exercise 1.1"]["score"] == 2
+    assert (
+        "✗ 0/1  elbow at 1159 half-steps is off by 3.503 (got 1.751, expected -1.751): "
+        "check the sign: Eqns 2-3 say theta = -J" in tests["Exercise 1.1"]["output"]
+    )
+    assert tests["Exercise 1.3"]["score"] == 2
+    assert (
+        "the hand motor must move too: its cable runs over the elbow"
+        in (tests["Exercise 1.3"]["output"])
+    )
+    assert tests["Exercise 1.4"]["score"] == 3  # scalars pass; the array case raises
+    assert "your code raised TypeError" in tests["Exercise 1.4"]["output"]
+    assert "(in forward_xyz, line " in tests["Exercise 1.4"]["output"]
+    assert tests["Exercise 1.5"]["score"] == 4
+
+
+def test_a_crash_and_a_deleted_check_still_give_results(flawed):
+    res, tests = flawed
+    assert res["score"] == POINTS_01 - 2 - 1 - 1 - 3  # 1.1, 1.3, 1.4 partial; 1.2 gone
     assert tests["Exercise 1.2"]["score"] == 0
     assert tests["Exercise 1.2"]["output"].startswith("check cell missing")
     assert "raised ZeroDivisionError: division by zero" in res["output"]
-    assert tests["Exercise 1.4"]["score"] == 4  # the crash did not stop the run
+    assert tests["Exercise 1.4"]["score"] == 3  # graded after the crash: the run went on
 
 
 # --- hangs ----------------------------------------------------------------------------------
