@@ -492,6 +492,23 @@ def test_each_stroke_is_lowered_drawn_and_lifted_in_order(plans, name):
     assert plan.moves[-1].stroke is None
 
 
+sheet_points = st.tuples(st.floats(3.0, 10.0), st.floats(-4.5, 4.5))
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.lists(st.lists(sheet_points, min_size=1, max_size=5), min_size=1, max_size=3))
+def test_any_drawing_on_the_sheet_plans_within_tolerance(strokes):
+    plan = plan_drawing(strokes)
+    assert plan.deviation <= TOL
+    assert plan.counts()["lower"] == len(strokes)
+    for start, move in moves_with_starts(plan):
+        if move.pen_down:
+            path = pen_path(start, move.registers, n=60)
+            stroke = np.asarray(strokes[move.stroke])
+            flat = np.column_stack([stroke, np.zeros(len(stroke))])
+            assert distance_to_polyline(path, flat).max() <= TOL
+
+
 def test_strokes_that_meet_need_no_travel_and_no_move_is_empty():
     placed = place([[(0, 0), (1, 0)], [(1, 0), (1, 1)]], size=2)
     plan = plan_drawing(placed)

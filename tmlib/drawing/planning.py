@@ -294,7 +294,8 @@ def _farther(points, options, miss, here, i, j, tol):
         return None
     ends = options[js, :_VARIANTS]  # (J, V, 6)
     dev = _deviation_batch(points, here, i, np.repeat(js, _VARIANTS), ends.reshape(-1, 6))
-    good = (dev.reshape(len(js), _VARIANTS) <= tol) & (miss[js, :_VARIANTS] <= tol)
+    # (a waypoint that misses its point by nearly tol would leave the next move no room)
+    good = (dev.reshape(len(js), _VARIANTS) <= tol) & (miss[js, :_VARIANTS] <= 0.8 * tol)
     for r in np.flatnonzero(good.any(axis=1))[::-1]:  # the farthest first
         cands = ends[r, good[r]]
         fine = _deviation_batch(points, here, i, np.full(len(cands), js[r]), cands, _CHECK_SAMPLES)
