@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from tmlib import Unreachable, arm, cart_cmd, cart_disp, joints, kinematics
 from tmlib.drawing import (
+    A4,
     DEFAULT_CENTER,
     DEFAULT_SIZE,
     LETTER,
@@ -307,14 +308,16 @@ def test_every_picture_at_the_default_placement_is_on_the_sheet(name):
         assert LETTER.contains(s, margin=1.0).all()
 
 
-def test_the_whole_letter_sheet_is_reachable_pen_down_and_lifted():
-    x0, x1 = LETTER.x_near, LETTER.x_near + LETTER.depth
-    xs, ys = np.meshgrid(np.linspace(x0, x1, 35), np.linspace(-5.5, 5.5, 45))
+@pytest.mark.parametrize("sheet", [LETTER, A4], ids=["letter", "A4"])
+def test_the_whole_sheet_is_reachable_pen_down_and_lifted(sheet):
+    x0, x1 = sheet.x_near, sheet.x_near + sheet.depth
+    half = sheet.width / 2
+    xs, ys = np.meshgrid(np.linspace(x0, x1, 35), np.linspace(-half, half, 45))
     dots = [[p] for p in np.column_stack([xs.ravel(), ys.ravel()])]
     steps = check_reachable(dots, clearance=0.5)
     assert len(steps) == len(dots)
     # ... and Cal Pt, where the registers are reset, is on it
-    assert LETTER.contains([arm.CAL_PT[:2]]).all()
+    assert sheet.contains([arm.CAL_PT[:2]]).all()
 
 
 # --- reachability --------------------------------------------------------------------------

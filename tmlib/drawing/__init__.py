@@ -36,6 +36,7 @@ from .planning import (
 )
 from .shapes import MENU, PALM_TREE_POINTS, SHAPES, connect_the_dots, parse_points, read_points
 from .strokes import (
+    A4,
     DEFAULT_CENTER,
     DEFAULT_SIZE,
     LETTER,
@@ -54,6 +55,7 @@ from .strokes import (
 )
 
 __all__ = [
+    "A4",
     "DEFAULT_CENTER",
     "DEFAULT_CLEARANCE",
     "DEFAULT_SIZE",

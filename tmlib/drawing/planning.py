@@ -336,7 +336,7 @@ class Move:
         return self.kind == "draw"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """A drawing as ``@STEP`` moves (see the module docstring).
 
@@ -364,7 +364,8 @@ class Plan:
     def __repr__(self):
         counts = ", ".join(f"{n} {k}" for k, n in self.counts().items())
         return (
-            f"<Plan: {len(self)} moves ({counts}) for {len(self.strokes)} strokes, "
+            f"<Plan: {len(self)} moves ({counts}) for {len(self.strokes)} "
+            f"stroke{'' if len(self.strokes) == 1 else 's'}, "
             f"within {self.deviation:.4f} in>"
         )
 

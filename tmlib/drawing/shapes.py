@@ -71,8 +71,8 @@ def _fish():
 
 
 def _heart():
-    # The classic heart curve, from the dip at the top round to it again; the
-    # point at the bottom is its only sharp corner.
+    # The classic heart curve. The stroke starts and ends at the dip at the top,
+    # so the point at the bottom is the only corner inside it.
     t = np.linspace(0, 2 * np.pi, 97)
     x = 16 * np.sin(t) ** 3
     y = 13 * np.cos(t) - 5 * np.cos(2 * t) - 2 * np.cos(3 * t) - np.cos(4 * t)

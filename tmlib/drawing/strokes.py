@@ -47,6 +47,7 @@ __all__ = [
     "fit_unit_box",
     "Sheet",
     "LETTER",
+    "A4",
     "DEFAULT_CENTER",
     "DEFAULT_SIZE",
     "place",
@@ -210,6 +211,8 @@ class Sheet:
 
 #: US letter in landscape in front of the arm (see the module docstring).
 LETTER = Sheet("US letter, landscape", width=11.0, depth=8.5, x_near=2.0)
+#: A4 in landscape, laid the same way (297 x 210 mm); it is reachable all over too.
+A4 = Sheet("A4, landscape", width=297 / MM_PER_INCH, depth=210 / MM_PER_INCH, x_near=2.0)
 #: Where a drawing goes by default (inches, arm frame), and how big it is.
 DEFAULT_CENTER = (7.5, 0.0)
 DEFAULT_SIZE = 4.0
