@@ -395,26 +395,54 @@ class Plan:
 
     @property
     def kinds(self) -> tuple[str, ...]:
-        """The kind of every move."""
+        """The kind of every move.
+
+        >>> from tmlib.drawing import place
+        >>> plan_drawing(place([[(0, 0), (1, 0)]], size=0.5)).kinds
+        ('travel', 'lower', 'draw', 'lift', 'travel')
+        """
         return tuple(m.kind for m in self.moves)
 
     @property
     def pen_down(self) -> np.ndarray:
-        """Boolean (moves,): is the pen on the paper during each move?"""
+        """Boolean (moves,): is the pen on the paper during each move?
+
+        >>> from tmlib.drawing import place
+        >>> plan_drawing(place([[(0, 0), (1, 0)]], size=0.5)).pen_down
+        array([False, False,  True, False, False])
+        """
         return np.array([m.pen_down for m in self.moves], dtype=bool)
 
     @property
     def deviation(self) -> float:
-        """The worst deviation of the pen near the paper (draw, lower and lift), inches."""
+        """The worst deviation of the pen near the paper (draw, lower and lift), inches.
+
+        >>> from tmlib.drawing import place
+        >>> round(plan_drawing(place([[(0, 0), (1, 0)]], size=0.5)).deviation, 4)
+        0.0051
+        """
         devs = [m.deviation for m in self.moves if m.kind != "travel"]
         return float(max(devs)) if devs else 0.0
 
     def counts(self) -> dict[str, int]:
-        """How many moves of each kind."""
+        """How many moves of each kind.
+
+        >>> from tmlib.drawing import place
+        >>> plan_drawing(place([[(0, 0), (1, 0)], [(0, 1)]], size=0.5)).counts()
+        {'travel': 3, 'lower': 2, 'draw': 1, 'lift': 2}
+        """
         return {k: sum(m.kind == k for m in self.moves) for k in KINDS}
 
     def trace(self, samples=21) -> np.ndarray:
-        """The pen tip along every move, (moves, samples, 3) inches (one cart_disp call)."""
+        """The pen tip along every move, (moves, samples, 3) inches (one cart_disp call).
+
+        >>> from tmlib.drawing import place
+        >>> plan = plan_drawing(place([[(0, 0), (1, 0)]], size=0.5))
+        >>> plan.trace(samples=3)[2].round(2) + 0.0   # the pen-down move: start, middle, end
+        array([[ 7.5 ,  0.25,  0.  ],
+               [ 7.5 ,  0.  ,  0.  ],
+               [ 7.5 , -0.25,  0.  ]])
+        """
         r = np.vstack([np.asarray(self.start)[None], self.registers])
         pts = cart_disp(interpolate(r, samples).reshape(-1, 6))[:, :3]
         return pts.reshape(len(self.moves), samples, 3)
