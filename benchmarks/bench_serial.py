@@ -30,8 +30,9 @@ BOUND = 1.0 / protocol.wire_time(READ_CHARS)  # round trips per second at 9600 b
 def sim_process(timescale):
     """A ``tmlib-sim`` process; yields its device."""
     exe = os.path.join(os.path.dirname(sys.executable), "tmlib-sim")
+    command = [exe] if os.path.exists(exe) else [sys.executable, "-m", "tmlib.sim.pty"]
     proc = subprocess.Popen(
-        [exe, "--timescale", str(timescale)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL
+        [*command, "--timescale", str(timescale)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL
     )
     try:
         yield proc.stdout.readline().decode().strip()

@@ -19,6 +19,7 @@ TMLIB_SIM = os.path.join(os.path.dirname(sys.executable), "tmlib-sim")
 @pytest.fixture
 def sim_device():
     """Start ``tmlib-sim`` and yield the device path it prints on its first line."""
+    assert os.path.exists(TMLIB_SIM), "the tmlib-sim script is not installed: pip install -e ."
     proc = subprocess.Popen(
         [TMLIB_SIM, "--timescale", "1", "--seed", "5"],
         stdout=subprocess.PIPE,
