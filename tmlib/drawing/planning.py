@@ -5,8 +5,9 @@ each linearly in half-steps, all finishing together (joint-interpolated
 motion, ``shared/teachmover-facts.md``). So between registers A and B the pen
 tip follows ``cart_disp(A + s (B - A))`` for s from 0 to 1: a curve, not the
 straight line from A's point to B's. ``plan_drawing`` picks waypoints so that
-this curve stays within ``tolerance`` of the intended line, with as few
-moves as it can:
+this curve stays within ``tolerance`` of the intended line (a distance in
+space: the pen pressing into the paper or lifting off it counts as much as
+straying sideways), with as few moves as it can:
 
 * every stroke is cut into candidate points ``spacing`` apart (its own points
   are always among them, so corners stay sharp);

@@ -112,8 +112,6 @@ def as_strokes(strokes) -> list[np.ndarray]:
     ValueError: stroke 0 has shape (2,): a stroke is a list of (x, y) points, and a
     drawing a list of strokes (for one list of points use connect_the_dots)
     """
-    if isinstance(strokes, np.ndarray) and strokes.ndim == 2:
-        strokes = [strokes]
     try:
         items = list(strokes)
     except TypeError:
