@@ -24,7 +24,7 @@ lint: $(STAMP)
 test: lint
 	$(BIN)/python -m pytest tmlib tests README.md
 	@if ls notebooks/*.ipynb >/dev/null 2>&1; then \
-	  $(BIN)/python -m pytest -p no:doctest --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
+	  $(BIN)/python -m pytest -o addopts="" --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
 	fi
 
 bench: $(STAMP)
