@@ -61,6 +61,11 @@ from .sim import URL as SIM_URL
 __all__ = [
     "SETUP_SPEED",
     "ENVELOPE_WINDOW",
+    "START_POSE",
+    "HATCH_X",
+    "HATCH_Y",
+    "HATCH_STEP",
+    "PEN_UP",
     "hatch_job",
     "check_job",
     "SimulatorMicrophone",
@@ -103,8 +108,8 @@ def _hatch():
     for i, x in enumerate(HATCH_X):
         points += [(x, v) for v in (y if i % 2 == 0 else y[::-1])]
     (x0, y0), (x1, y1) = points[0], points[-1]
-    poses = [(x0, y0, 0.0)] + [(x, v, 0.0) for x, v in points[1:]]
-    poses += [(x1, y1, PEN_UP), (x0, y0, PEN_UP)]
+    poses = [(x, v, 0.0) for x, v in points]  # pen down from the first point to the last
+    poses += [(x1, y1, PEN_UP), (x0, y0, PEN_UP)]  # lift, and back over the start
     targets = np.array([cart_cmd([x, v, z, -90.0, 0.0, 0.0]) for x, v, z in poses])
     targets.setflags(write=False)
     return targets
