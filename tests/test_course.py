@@ -434,12 +434,17 @@ def test_release_on_the_command_line(tmp_path, capsys):
 
 def test_execute_saves_outputs_without_timings_and_keeps_a_failing_notebook(tmp_path, capsys):
     good, bad = tmp_path / "good.ipynb", tmp_path / "bad.ipynb"
-    nbformat.write(nbformat.v4.new_notebook(cells=[_code("print(6 * 7)")]), good)
+    cells = [_code("print(6 * 7)"), _code("import ipywidgets\nipywidgets.IntSlider(value=3)")]
+    nbformat.write(nbformat.v4.new_notebook(cells=cells), good)
     nbformat.write(nbformat.v4.new_notebook(cells=[_code("1 / 0")]), bad)
     before = bad.read_text()
     assert cli.main(["execute", str(good)]) == 0
-    cell = nbformat.read(good, as_version=4).cells[0]
-    assert cell.outputs[0]["text"] == "42\n" and "execution" not in cell.metadata
+    first = good.read_text()
+    printed, slider = nbformat.read(good, as_version=4).cells
+    assert printed.outputs[0]["text"] == "42\n" and "execution" not in printed.metadata
+    assert list(slider.outputs[0]["data"]) == ["text/plain"]  # the view's model id is gone
+    assert cli.main(["execute", str(good)]) == 0
+    assert good.read_text() == first  # nothing changes from run to run
     assert cli.main(["execute", str(bad)]) == 1
     assert "ZeroDivisionError" in capsys.readouterr().err
     assert bad.read_text() == before

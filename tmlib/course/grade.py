@@ -41,6 +41,7 @@ __all__ = ["CELL_TIMEOUT", "TOTAL_TIMEOUT", "grade", "write_results", "summary",
 
 CELL_TIMEOUT = 60.0  #: seconds a cell may run before it is interrupted
 TOTAL_TIMEOUT = 600.0  #: seconds the whole notebook may run
+_WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
 _KILL_GRACE = 10.0  # seconds past the total before a kernel that ignores interrupts is killed
 
 
@@ -298,8 +299,9 @@ def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
     """Run an instructor's notebook and save it with its outputs, for nbval to check.
 
     Saves nothing that changes from run to run: no cell timings, no widget state
-    (nbclient needs to keep widget state while it runs: an ``interact``'s output
-    widget fails without it, so it is dropped afterwards).
+    and no widget views, whose model ids are new on every run (a widget's text
+    form stays; nbval compares that and skips the view). nbclient keeps widget
+    state while it runs, since an ``interact``'s output widget fails without it.
     Raises ``nbclient.exceptions.CellExecutionError`` (and leaves the file as it
     was) if a cell fails.
     """
@@ -307,8 +309,10 @@ def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
 
     path = Path(notebook)
     nb = nbformat.read(path, as_version=4)
-    _client(nb, path.parent.resolve(), int(timeout)).execute()
+    _client(nb, path.parent.resolve(), int(timeout)).execute(stderr=subprocess.DEVNULL)
     nb.metadata.pop("widgets", None)
     for cell in nb.cells:
         cell.metadata.pop("execution", None)
+        for out in cell.get("outputs", []):  # a fresh model id every run, and no state to show
+            out.get("data", {}).pop(_WIDGET_VIEW, None)
     nbformat.write(nb, path)
