@@ -408,7 +408,7 @@ def test_a_kernel_that_ignores_interrupts_is_stopped_at_the_total_limit(tmp_path
     res = _grade_nb(nb, tmp_path, cell_timeout=3, total_timeout=6)
     tests = _by_name(res)
     assert res["score"] == 0
-    assert "the kernel was stopped at the total time limit of 6 s, in cell 3" in res["output"]
+    assert "stopped at the total time limit of 6 s, in cell 3 ('with check" in res["output"]
     assert tests["Exercise 8.2"]["output"].startswith("not run: the kernel was stopped")
 
 
@@ -418,8 +418,9 @@ def test_a_dead_kernel_is_reported_and_later_exercises_score_zero(tmp_path):
     res = _grade_nb(nb, tmp_path)
     tests = _by_name(res)
     assert tests["Exercise 8.1"]["score"] == 1
-    assert tests["Exercise 8.2"]["output"] == "not run: the kernel died in cell 4."
-    assert res["output"].endswith("The run stopped early: the kernel died in cell 4.")
+    died = "the kernel died in cell 4 ('os._exit(3)')"
+    assert tests["Exercise 8.2"]["output"] == f"not run: {died}."
+    assert res["output"].endswith(f"The run stopped early: {died}.")
 
 
 # --- the command line -------------------------------------------------------------------------

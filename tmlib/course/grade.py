@@ -59,9 +59,11 @@ def _client(nb, cwd, timeout, **kwargs):
     )
 
 
-def _first_line(source: str) -> str:
-    line = next((s.strip() for s in source.splitlines() if s.strip()), "")
-    return line if len(line) <= 40 else line[:37] + "..."
+def _cell_name(nb, index: int) -> str:
+    """'cell 31 (\'1 / 0\')': its place among all cells, and its first line to find it by."""
+    line = next((s.strip() for s in nb.cells[index].source.splitlines() if s.strip()), "")
+    line = line if len(line) <= 40 else line[:37] + "..."
+    return f"cell {index + 1} ({line!r})"
 
 
 def _cell_errors(cell) -> str | None:
@@ -107,9 +109,9 @@ def _run(nb, cwd, env, cell_timeout, total_timeout):
                     if watchdog_fired.is_set():
                         return events, (
                             f"the kernel was stopped at the total time limit of "
-                            f"{total_timeout:g} s, in cell {index + 1}"
+                            f"{total_timeout:g} s, in {_cell_name(nb, index)}"
                         )
-                    return events, f"the kernel died in cell {index + 1}"
+                    return events, f"the kernel died in {_cell_name(nb, index)}"
                 took = time.monotonic() - began
                 events[index] = {
                     "error": _cell_errors(cell),
@@ -225,7 +227,7 @@ def grade(notebook, cell_timeout: float = CELL_TIMEOUT, total_timeout: float = T
     for index, event in sorted(events.items()):
         if index in check_cells:
             continue
-        where = f"cell {index + 1} ({_first_line(nb.cells[index].source)!r})"
+        where = _cell_name(nb, index)
         if event["timed_out"]:
             notes.append(f"{where} was stopped at the time limit of {event['limit']:g} s.")
         elif event["error"]:
