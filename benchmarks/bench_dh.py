@@ -10,10 +10,10 @@ because SymPy caches what it has once computed.
 
 import subprocess
 import sys
-import time
 
 import numpy as np
 
+from benchmarks._common import best_of, rtb_teachmover
 from tmlib import arm
 
 N_CONFIGS = 100_000
@@ -45,15 +45,6 @@ def fresh_seconds(name):
     return float(run.stdout)
 
 
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def numpy_chain(q):
     """The same T as a product of five numeric A matrices (Eqn 23 in numpy), for comparison."""
     rows = [(0, np.pi / 2, arm.H, 0), (arm.L, 0, 0, 0), (arm.L, 0, 0, 0)]
@@ -68,21 +59,6 @@ def numpy_chain(q):
         m[:, 2, 1], m[:, 2, 2], m[:, 2, 3], m[:, 3, 3] = sa, ca, d, 1.0
         t = m if t is None else t @ m
     return t
-
-
-def rtb_teachmover():
-    from roboticstoolbox import DHRobot, RevoluteDH
-
-    return DHRobot(
-        [
-            RevoluteDH(d=arm.H, alpha=np.pi / 2),
-            RevoluteDH(a=arm.L),
-            RevoluteDH(a=arm.L),
-            RevoluteDH(alpha=np.pi / 2, offset=np.pi / 2),
-            RevoluteDH(d=arm.LL),
-        ],
-        name="Teachmover",
-    )
 
 
 def row(figure, ours, peer, goal, met):

@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 
+from benchmarks._common import best_of
 from tmlib.fuzzy import (
     INITIAL_SPEED,
     RMS_TERMS,
@@ -26,15 +27,6 @@ from tmlib.fuzzy import (
 
 RMS_GRID = np.linspace(0.0, 0.012, 101)  # the range the thesis' runs span, and more
 SPEED_GRID = np.linspace(230.0, 245.0, 101)
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def skfuzzy_simulation():

@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from benchmarks._common import best_of, rtb_teachmover
 from tmlib import arm, cart_cmd, kinematics
 
 N_POSES = 100_000
@@ -34,38 +35,13 @@ def drawing_poses(n, seed=0):
     )
 
 
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
-def teachmover_dhrobot():
-    """Table A-1 as a roboticstoolbox DHRobot, hand length LL fixed."""
-    from roboticstoolbox import DHRobot, RevoluteDH
-
-    return DHRobot(
-        [
-            RevoluteDH(d=arm.H, alpha=np.pi / 2),
-            RevoluteDH(a=arm.L),
-            RevoluteDH(a=arm.L),
-            RevoluteDH(alpha=np.pi / 2, offset=np.pi / 2),
-            RevoluteDH(d=arm.LL),
-        ],
-        name="Teachmover",
-    )
-
-
 def peer_ik(poses):
     """ik_LM on the targets that tmlib's own FK gives for the same poses."""
     from spatialmath import SE3
 
     from tmlib.dh import geometric_to_dh
 
-    robot = teachmover_dhrobot()
+    robot = rtb_teachmover()
     rad = poses.copy()
     rad[:, 3:5] = np.radians(rad[:, 3:5])
     dh = geometric_to_dh(kinematics.inverse(rad, hand_length=arm.LL))

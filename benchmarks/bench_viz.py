@@ -8,10 +8,9 @@ per part, so the two rows differ only in how the commands are built.
     python -m benchmarks.bench_viz
 """
 
-import time
-
 import numpy as np
 
+from benchmarks._common import best_of
 from tmlib import kinematics
 from tmlib.viz import PART_NAMES, ArmView, RecordingWindow, arm_transforms
 from tmlib.viz.scene import ROOT
@@ -26,15 +25,6 @@ def random_poses(n, seed=0):
     low = [-1.5, -0.6, -2.6, -2.0, -3.0, 0.0]
     high = [1.5, 2.5, 0.0, 1.0, 3.0, 3.0]
     return rng.uniform(low, high, size=(n, 6))
-
-
-def best_of(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def ours(qs):
