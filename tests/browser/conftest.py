@@ -1,0 +1,408 @@
+"""Real-browser fixtures: Debian's Chromium driven by Playwright, and a real JupyterLab.
+
+* ``browser``: one headless Chromium for the whole run, started from the Debian
+  package (Playwright's own browsers are not used). Each ``page`` gets a fresh
+  browser context; the profile is Playwright's own temporary directory, deleted
+  when the browser closes. If Chromium cannot start, the test FAILS and says why.
+* ``lab``: one JupyterLab server for the whole run, on 127.0.0.1 and a free
+  port, with a random token, every Jupyter/IPython directory in a temporary
+  one, and a temporary notebook folder. It is shut down (kernels first) and
+  waited for at the end; a leftover process fails the run.
+* ``shots``: a screenshot of each check, saved under ``artifacts/browser/``
+  (not committed) and returned as an RGB array for the pixel checks.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import secrets
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+ROOT_DIR = Path(__file__).resolve().parents[2]
+ARTIFACTS = ROOT_DIR / "artifacts" / "browser"
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",  # CI runs as root, where Chromium's sandbox cannot start
+    "--disable-gpu",  # WebGL still works: Chromium falls back to SwiftShader
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+VIEWPORT = {"width": 1280, "height": 900}
+
+
+def chromium_path() -> str:
+    """Debian's Chromium (``TMLIB_CHROMIUM`` overrides where it is)."""
+    return os.environ.get("TMLIB_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+
+
+# --- the browser ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def browser():
+    try:
+        from playwright.sync_api import Error, sync_playwright
+    except ImportError:
+        pytest.fail("the browser tests need Playwright: pip install -e '.[dev]'", pytrace=False)
+    path = chromium_path()
+    if not Path(path).is_file():
+        pytest.fail(
+            f"the browser tests need Debian's Chromium, not found at {path}: "
+            "apt-get install chromium (or set TMLIB_CHROMIUM to its path)",
+            pytrace=False,
+        )
+    pw = sync_playwright().start()
+    try:
+        chromium, error = (
+            pw.chromium.launch(
+                executable_path=path, args=CHROMIUM_ARGS, headless=True, timeout=60_000
+            ),
+            None,
+        )
+    except Error as e:
+        chromium, error = None, e.message.splitlines()[0]
+    if chromium is None:
+        pw.stop()
+        pytest.fail(
+            f"Chromium ({path}) did not start: {error}. See what it says with: "
+            f"{path} --headless --no-sandbox --dump-dom about:blank",
+            pytrace=False,
+        )
+    yield chromium
+    chromium.close()
+    pw.stop()
+
+
+class Console:
+    """What a page said: console errors and uncaught exceptions, in order."""
+
+    def __init__(self, page):
+        self.errors = []
+        page.on("pageerror", lambda e: self.errors.append(f"uncaught: {e}"))
+        page.on("console", lambda m: m.type == "error" and self.errors.append(f"console: {m.text}"))
+
+
+@pytest.fixture
+def page(browser):
+    context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
+    page = context.new_page()
+    page.console = Console(page)
+    yield page
+    context.close()
+
+
+# --- screenshots and pixels ------------------------------------------------------------
+
+
+@pytest.fixture
+def shots(request):
+    """``shots(page_or_locator, "label")``: save a screenshot, return it as an RGB array."""
+    from PIL import Image
+
+    module = Path(request.node.fspath).stem
+    test = re.sub(r"[^\w.-]+", "_", request.node.name)
+    folder = ARTIFACTS / module
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob(f"{test}--*.png"):
+        old.unlink()
+
+    def shot(target, label: str) -> np.ndarray:
+        path = folder / f"{test}--{label}.png"
+        target.screenshot(path=str(path))
+        return np.asarray(Image.open(path).convert("RGB"))
+
+    return shot
+
+
+def changed(a: np.ndarray, b: np.ndarray, threshold: int = 30) -> np.ndarray:
+    """Where two screenshots of the same size differ (a boolean mask): any channel
+    by more than ``threshold`` of 255, more than anti-aliasing moves a pixel."""
+    if a.shape != b.shape:
+        raise ValueError(f"screenshots of different sizes: {a.shape} and {b.shape}")
+    return (np.abs(a.astype(int) - b.astype(int)) > threshold).any(axis=2)
+
+
+def not_background(image: np.ndarray, threshold: int = 30) -> np.ndarray:
+    """Pixels unlike meshcat's background, a vertical gradient: in each row, the
+    pixels far from that row's median colour (the scene covers less than half a row
+    here, and the background is the same across a row)."""
+    median = np.median(image, axis=1, keepdims=True)
+    return (np.abs(image.astype(int) - median) > threshold).any(axis=2)
+
+
+# --- the meshcat viewer in a page ----------------------------------------------------
+
+
+def wait_for_webgl(page, locator, timeout=30_000):
+    """Wait for a WebGL canvas under ``locator`` that has drawn at least once; return it."""
+    canvas = locator.locator("canvas").first
+    canvas.wait_for(state="attached", timeout=timeout)
+    canvas.scroll_into_view_if_needed()
+    page.wait_for_function(
+        """(c) => {
+          const gl = c.getContext("webgl2") || c.getContext("webgl");
+          return gl !== null && c.width > 0 && c.height > 0;
+        }""",
+        arg=canvas.element_handle(),
+        timeout=timeout,
+    )
+    page.wait_for_timeout(300)  # a few animation frames
+    return canvas
+
+
+# --- JupyterLab --------------------------------------------------------------------
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Lab:
+    """A running JupyterLab: ``url``, ``token``, ``root`` (its notebook folder)."""
+
+    def __init__(self, url, token, root, proc, log):
+        self.url, self.token, self.root, self.proc, self.log = url, token, root, proc, log
+
+    def api(self, method, path, body=None, timeout=10):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(
+            self.url + path,
+            data=data,
+            method=method,
+            headers={"Authorization": f"token {self.token}", "Content-Type": "application/json"},
+        )
+        with urllib.request.urlopen(req, timeout=timeout) as r:
+            text = r.read()
+        return json.loads(text) if text else None
+
+    def log_tail(self, n=40) -> str:
+        return "\n".join(self.log.read_text(errors="replace").splitlines()[-n:])
+
+    # --- a notebook in a page -----------------------------------------------------------
+
+    def open(self, page, name, timeout=60_000):
+        """Open notebook ``name`` (in ``root``) in ``page`` and wait for its kernel."""
+        page.goto(f"{self.url}lab/tree/{name}?reset&token={self.token}")
+        page.wait_for_function(
+            """(name) => {
+              const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+              const kernel = w && w.context && w.context.path === name &&
+                w.sessionContext.session && w.sessionContext.session.kernel;
+              return kernel && kernel.connectionStatus === "connected" &&
+                kernel.status === "idle";
+            }""",
+            arg=name,
+            timeout=timeout,
+        )
+
+    def run_all(self, page, timeout=120_000):
+        """Run every cell (Run > Run All Cells); wait for them; return the error outputs."""
+        page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        page.wait_for_function(
+            """() => {
+              const w = window.jupyterapp.shell.currentWidget;
+              const cells = w.content.model.cells;
+              for (let i = 0; i < cells.length; i++) {
+                const c = cells.get(i);
+                if (c.type === "code" && c.sharedModel.source.trim() && !c.executionCount)
+                  return false;
+              }
+              return w.sessionContext.session.kernel.status === "idle";
+            }""",
+            timeout=timeout,
+            polling=250,
+        )
+        return page.evaluate(
+            """() => {
+              const cells = window.jupyterapp.shell.currentWidget.content.model.cells;
+              const errors = [];
+              for (let i = 0; i < cells.length; i++) {
+                const c = cells.get(i);
+                if (c.type !== "code") continue;
+                for (let k = 0; k < c.outputs.length; k++) {
+                  const o = c.outputs.get(k);
+                  if (o.type === "error") {
+                    const j = o.toJSON();
+                    errors.push(`cell ${i}: ${j.ename}: ${j.evalue}`);
+                  }
+                }
+              }
+              return errors;
+            }"""
+        )
+
+    def execute(self, page, code, timeout=30_000) -> str:
+        """Run ``code`` in the open notebook's kernel (not as a cell); return its stdout.
+
+        A Python exception fails the test with its message."""
+        result = page.evaluate(
+            """async ([code, timeout]) => {
+              const kernel = window.jupyterapp.shell.currentWidget.sessionContext.session.kernel;
+              const future = kernel.requestExecute({ code, store_history: false });
+              let out = "", error = null;
+              future.onIOPub = (msg) => {
+                const t = msg.header.msg_type;
+                if (t === "stream") out += msg.content.text;
+                if (t === "error") error = msg.content.ename + ": " + msg.content.evalue;
+              };
+              const late = new Promise((_, no) =>
+                setTimeout(() => no(new Error("no reply in " + timeout + " ms")), timeout));
+              await Promise.race([future.done, late]);
+              return { out, error };
+            }""",
+            [code, timeout],
+        )
+        if result["error"]:
+            pytest.fail(f"the kernel raised {result['error']} running:\n{code}", pytrace=False)
+        return result["out"]
+
+
+def _lab_env(tmp: Path) -> dict:
+    env = dict(os.environ)
+    for var, sub in [
+        ("JUPYTER_CONFIG_DIR", "config"),
+        ("JUPYTER_DATA_DIR", "data"),
+        ("JUPYTER_RUNTIME_DIR", "runtime"),
+        ("IPYTHONDIR", "ipython"),
+        ("JUPYTERLAB_SETTINGS_DIR", "settings"),
+        ("JUPYTERLAB_WORKSPACES_DIR", "workspaces"),
+    ]:
+        (tmp / sub).mkdir()
+        env[var] = str(tmp / sub)
+    env["HOME"] = str(tmp / "home")
+    (tmp / "home").mkdir()
+    # The kernels import this checkout's tmlib, installed or not.
+    env["PYTHONPATH"] = os.pathsep.join(p for p in [str(ROOT_DIR), env.get("PYTHONPATH")] if p)
+    env["JUPYTER_PLATFORM_DIRS"] = "1"
+    env.pop("JUPYTER_PATH", None)
+    env.pop("JUPYTER_CONFIG_PATH", None)
+    return env
+
+
+def _lab_config(tmp: Path) -> None:
+    # No announcements or update checks (no network; no toast over the notebook).
+    config = {
+        "LabApp": {
+            "expose_app_in_browser": True,  # window.jupyterapp, to run commands
+            "news_url": None,
+            "check_for_updates_class": "jupyterlab.NeverCheckForUpdate",
+        }
+    }
+    (tmp / "config" / "jupyter_server_config.json").write_text(json.dumps(config))
+    notification = tmp / "settings" / "@jupyterlab" / "apputils-extension"
+    notification.mkdir(parents=True)
+    (notification / "notification.jupyterlab-settings").write_text(
+        json.dumps({"fetchNews": "false", "checkForUpdates": False})
+    )
+
+
+@pytest.fixture(scope="session")
+def lab(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("jupyterlab")
+    env = _lab_env(tmp)
+    _lab_config(tmp)
+    root = tmp / "notebooks"
+    root.mkdir()
+    port, token = free_port(), secrets.token_hex(16)
+    log = tmp / "lab.log"
+    args = [
+        sys.executable,
+        "-m",
+        "jupyter",
+        "lab",
+        "--no-browser",
+        "--ServerApp.ip=127.0.0.1",
+        f"--ServerApp.port={port}",
+        "--ServerApp.port_retries=0",
+        f"--ServerApp.token={token}",
+        f"--ServerApp.root_dir={root}",
+        "--ServerApp.open_browser=False",
+    ]
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(
+            args, cwd=root, env=env, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+        )
+    server = Lab(f"http://127.0.0.1:{port}/", token, root, proc, log)
+    try:
+        _wait_for_status(server, timeout=60)
+    except BaseException:
+        _stop(server)
+        raise
+    yield server
+    leftovers = _stop(server)
+    assert not leftovers, f"JupyterLab left processes running: {leftovers}"
+
+
+def _wait_for_status(server: Lab, timeout: float) -> None:
+    end = time.monotonic() + timeout
+    while True:
+        if server.proc.poll() is not None:
+            pytest.fail(
+                f"JupyterLab exited with code {server.proc.returncode}:\n{server.log_tail()}",
+                pytrace=False,
+            )
+        try:
+            server.api("GET", "api/status", timeout=2)
+            return
+        except (urllib.error.URLError, ConnectionError, TimeoutError):
+            if time.monotonic() > end:
+                pytest.fail(
+                    f"JupyterLab did not answer in {timeout} s:\n{server.log_tail()}",
+                    pytrace=False,
+                )
+            time.sleep(0.25)
+
+
+def _stop(server: Lab) -> list[str]:
+    """Shut JupyterLab down, kernels first; return what had to be killed."""
+    try:
+        family = psutil.Process(server.proc.pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        family = []
+    if server.proc.poll() is None:
+        try:
+            server.api("POST", "api/shutdown", timeout=10)  # shuts its kernels down too
+        except (urllib.error.URLError, ConnectionError, TimeoutError):
+            server.proc.terminate()
+        try:
+            server.proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.proc.kill()
+            server.proc.wait(timeout=10)
+    _, alive = psutil.wait_procs(family, timeout=10)
+    killed = []
+    for p in alive:
+        try:
+            killed.append(f"{p.pid} {' '.join(p.cmdline())}")
+            p.kill()
+        except psutil.NoSuchProcess:
+            pass
+    psutil.wait_procs(alive, timeout=5)
+    return killed
+
+
+@pytest.fixture(scope="session")
+def tools():
+    """The helpers above, for the test modules (which cannot import a conftest)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(
+        changed=changed, not_background=not_background, wait_for_webgl=wait_for_webgl
+    )

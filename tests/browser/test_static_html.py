@@ -1,0 +1,105 @@
+"""The static HTML page of a scene (``RecordingWindow.to_html``) in Chromium:
+the viewer draws the arm and its ink, with no server and no network."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tmlib import kinematics
+from tmlib.viz import ArmView, RecordingWindow
+
+# The page's viewer is its global `viewer`: hide or show one scene path, draw a frame.
+SET_VISIBLE = """([path, visible]) => {
+  viewer.set_property(path.split("/").filter(Boolean), "visible", visible);
+  viewer.set_dirty();
+}"""
+# Stop the animation at a time (seconds; its end if none); return its duration.
+# A drawing job's ink shows as the pen gets there.
+SEEK = """(time) => {
+  const a = viewer.animator;
+  a.pause();
+  a.seek(time === null ? a.duration : time);
+  return a.duration;
+}"""
+INK_RGB = np.array([0x0D, 0x1B, 0x8C])  # tmlib.viz.scene's ink colour
+
+
+def written_page(tmp_path, name, build):
+    view = ArmView(RecordingWindow())
+    build(view)
+    path = tmp_path / f"{name}.html"
+    view.window.to_html(path)
+    return path
+
+
+def square(view):
+    """The arm at Cal Pt over an inked 3-inch square."""
+    view.show_named("Cal Pt")
+    view.add_ink([[4, -1.5], [4, 1.5], [7, 1.5], [7, -1.5], [4, -1.5]])
+
+
+def stroke_job(view):
+    """A recorded job, animated: the pen draws a zigzag across the sheet in 1 s."""
+    corners = [[4, -4], [8, -2], [4, 0], [8, 2], [4, 4]]
+    registers = kinematics.cart_cmd([[x, y, 0, -90, 0, 0] for x, y in corners])
+    view.animate_steps(registers, fps=40, between=9)
+
+
+def look(page, shots, tools, path, label):
+    """Open ``path``; screenshots of the canvas as it is, without the arm, without ink."""
+    page.goto(path.as_uri())
+    canvas = tools.wait_for_webgl(page, page.locator("#meshcat-pane"))
+    duration = page.evaluate(SEEK, None)
+    page.wait_for_timeout(300)
+    views = {"scene": shots(canvas, f"{label}-scene")}
+    for part in ("arm", "ink"):
+        page.evaluate(SET_VISIBLE, [f"/teachmover/{part}", False])
+        page.wait_for_timeout(300)
+        views[f"no-{part}"] = shots(canvas, f"{label}-without-{part}")
+        page.evaluate(SET_VISIBLE, [f"/teachmover/{part}", True])
+    return views, duration
+
+
+def check_arm_and_ink(views, tools, page):
+    scene = views["scene"]
+    h, w, _ = scene.shape
+    assert (h, w) == (900, 1280)  # the page fills the viewport
+    drawn = tools.not_background(scene).mean()
+    assert 0.1 < drawn < 0.9, f"{drawn:.1%} of the canvas is not background"
+    arm = tools.changed(scene, views["no-arm"])
+    assert arm.mean() > 0.01, f"hiding the arm changed {arm.mean():.2%} of the canvas"
+    ink = tools.changed(scene, views["no-ink"])
+    assert ink.sum() > 150, f"hiding the ink changed {ink.sum()} pixels"
+    # Each of those pixels moved toward the ink's colour: a line a pixel wide blends
+    # ink with the paper under it, so the change points from the paper to the ink.
+    paper = views["no-ink"][ink].astype(float)
+    moved, toward = scene[ink] - paper, INK_RGB - paper
+    cos = (moved * toward).sum(axis=1) / (
+        np.linalg.norm(moved, axis=1) * np.linalg.norm(toward, axis=1) + 1e-9
+    )
+    assert (cos > 0.9).mean() > 0.9, f"only {(cos > 0.9).mean():.0%} of it is ink-coloured"
+    assert not ink[: h // 3].any(), "ink in the top third of the view, above the table"
+    assert page.console.errors == []
+
+
+def test_page_shows_the_arm_and_its_ink(page, shots, tools, tmp_path):
+    views, _ = look(page, shots, tools, written_page(tmp_path, "square", square), "square")
+    check_arm_and_ink(views, tools, page)
+
+
+def test_an_animated_job_ends_with_its_ink(page, shots, tools, tmp_path):
+    path = written_page(tmp_path, "stroke", stroke_job)
+    views, duration = look(page, shots, tools, path, "stroke")
+    assert duration == pytest.approx(1.0, abs=0.05)
+    check_arm_and_ink(views, tools, page)
+    # At its start no ink has appeared yet: hiding it changes nothing.
+    page.evaluate(SEEK, 0)
+    page.wait_for_timeout(300)
+    canvas = page.locator("#meshcat-pane canvas")
+    start = shots(canvas, "stroke-start")
+    page.evaluate(SET_VISIBLE, ["/teachmover/ink", False])
+    page.wait_for_timeout(300)
+    ink = tools.changed(start, shots(canvas, "stroke-start-without-ink"))
+    assert ink.sum() < 10, f"{ink.sum()} pixels of ink before the pen drew any"
+    assert tools.changed(start, views["scene"]).mean() > 0.002, "the arm did not go back"
