@@ -248,6 +248,31 @@ class Lab:
             }"""
         )
 
+    def run_cell(self, page, source, timeout=60_000):
+        """Add a cell at the notebook's end, run it, wait for it; return a locator of
+        its outputs. A Python exception fails the test with its message."""
+        result = page.evaluate(
+            """async (source) => {
+              const app = window.jupyterapp, nb = app.shell.currentWidget.content;
+              nb.activeCellIndex = nb.widgets.length - 1;
+              await app.commands.execute("notebook:insert-cell-below");
+              const cell = nb.activeCell;
+              cell.model.sharedModel.setSource(source);
+              await app.commands.execute("notebook:run-cell");
+              const errors = [];
+              for (let k = 0; k < cell.model.outputs.length; k++) {
+                const o = cell.model.outputs.get(k).toJSON();
+                if (o.output_type === "error") errors.push(o.ename + ": " + o.evalue);
+              }
+              return { index: nb.widgets.indexOf(cell), errors };
+            }""",
+            source,
+        )
+        if result["errors"]:
+            pytest.fail(f"the cell raised {result['errors']}:\n{source}", pytrace=False)
+        cell = page.locator(".jp-Notebook .jp-Cell").nth(result["index"])
+        return cell.locator(".jp-OutputArea")
+
     def execute(self, page, code, timeout=30_000) -> str:
         """Run ``code`` in the open notebook's kernel (not as a cell); return its stdout.
 
@@ -303,6 +328,7 @@ def _lab_config(tmp: Path) -> None:
             "expose_app_in_browser": True,  # window.jupyterapp, to run commands
             "news_url": None,
             "check_for_updates_class": "jupyterlab.NeverCheckForUpdate",
+            "extension_manager": "readonly",
         }
     }
     (tmp / "config" / "jupyter_server_config.json").write_text(json.dumps(config))
@@ -331,10 +357,12 @@ def lab(tmp_path_factory):
         "--ServerApp.ip=127.0.0.1",
         f"--ServerApp.port={port}",
         "--ServerApp.port_retries=0",
-        f"--ServerApp.token={token}",
+        f"--IdentityProvider.token={token}",
         f"--ServerApp.root_dir={root}",
         "--ServerApp.open_browser=False",
     ]
+    if os.geteuid() == 0:
+        args.append("--ServerApp.allow_root=True")  # CI's containers run as root
     with open(log, "wb") as out:
         proc = subprocess.Popen(
             args, cwd=root, env=env, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
