@@ -1,0 +1,143 @@
+"""A drawing job in a background thread, so the widgets' STOP works while it runs.
+
+``JobRunner`` plans the strokes (``tmlib.drawing.plan_drawing``) and runs them
+with ``tmlib.drawing.job.DrawingJob`` in a thread of its own. The kernel stays
+free to handle button clicks meanwhile: the pad's and the pendant's STOP call
+``stop()``. While it runs it is registered as the arm's job
+(``tmlib.widgets.pendant.running_job``), so the pendant refuses to jog the
+arm under it and any pendant's STOP finds it.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from .pendant import register_job
+
+__all__ = ["JobRunner", "STATES"]
+
+#: What a runner is doing: ``state`` goes from "new" through "planning" and
+#: "drawing" to one of the last three.
+STATES = ("new", "planning", "drawing", "done", "stopped", "failed")
+
+
+class JobRunner:
+    """Plan ``strokes`` (inches, arm frame) and draw them on ``arm``, in a thread.
+
+    ``viewer``, ``speed``, ``use_approach`` and ``progress`` (called as
+    ``progress(done, total)`` from the job's thread) go to ``DrawingJob``;
+    ``plan_options`` to ``plan_drawing``; ``on_done(runner)`` is called from
+    the thread at the end. Afterwards ``report`` is the job's ``JobReport``
+    (None if it never ran), ``error`` a message if it failed, ``plan`` the plan.
+
+    >>> runner = JobRunner(None, [[(5, 0), (14, 0)]])   # off the arm's reach
+    >>> runner.start().wait(timeout=30)
+    >>> runner.state, runner.error.split(":")[0]
+    ('failed', 'Unreachable')
+    """
+
+    def __init__(
+        self,
+        arm,
+        strokes,
+        *,
+        viewer=None,
+        speed=None,
+        use_approach=False,
+        progress=None,
+        on_done=None,
+        plan_options=None,
+    ):
+        self.arm = arm
+        self.strokes = strokes
+        self._job_options = dict(
+            speed=speed, use_approach=use_approach, viewer=viewer, progress=progress
+        )
+        self._plan_options = dict(plan_options or {})
+        self._on_done = on_done
+        self.state = "new"
+        self.plan = self.report = self.error = None
+        self.seconds = 0.0
+        self._job = None
+        self._stop_asked = False
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._work, name="tmlib drawing job", daemon=True)
+
+    @property
+    def running(self) -> bool:
+        """True from ``start()`` until the job has ended (done, stopped or failed)."""
+        return self.state in ("planning", "drawing")
+
+    def start(self) -> JobRunner:
+        """Start the thread; returns the runner."""
+        if self.state != "new":
+            raise RuntimeError("this job has been started already: make a new JobRunner")
+        self.state = "planning"
+        register_job(self.arm, self)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Ask the job to stop (thread-safe; it stops after, or in, the move it is on)."""
+        with self._lock:
+            self._stop_asked = True
+            job = self._job
+        if job is not None:
+            job.stop()
+
+    def wait(self, timeout=None) -> None:
+        """Wait for the thread to end (at most ``timeout`` seconds)."""
+        if self.state != "new":
+            self._thread.join(timeout)
+
+    def _work(self):
+        t0 = time.monotonic()
+        try:
+            from ..drawing import plan_drawing
+
+            self.plan = plan_drawing(self.strokes, **self._plan_options)
+            from ..drawing.job import DrawingJob
+
+            with self._lock:
+                if self._stop_asked:
+                    self.state = "stopped"
+                    return
+                self._job = DrawingJob(self.arm, self.plan, **self._job_options)
+                self.state = "drawing"
+            self.report = self._job.run()
+            self.state = "stopped" if self.report.stopped else "done"
+        except Exception as e:  # the thread's end: everything is reported, nothing escapes
+            self.error = f"{type(e).__name__}: {e}"
+            self.state = "failed"
+        finally:
+            self.seconds = time.monotonic() - t0
+            register_job(self.arm, None)
+            if self._on_done is not None:
+                self._on_done(self)
+
+    def summary(self) -> str:
+        """One line for the student: what the job is doing, or how it ended.
+
+        >>> JobRunner(None, [[(5, 0)]]).summary()
+        'not started'
+        """
+        if self.state in ("new", "planning"):
+            return {"new": "not started", "planning": "planning..."}[self.state]
+        if self.state == "failed":
+            return f"failed: {self.error}"
+        r = self.report
+        if r is None:
+            return "stopped before the first move"
+        if self.state == "drawing":
+            return f"drawing: {r.done} of {r.total} moves"
+        head = f"stopped by STOP after {r.done} of {r.total} moves" if r.stopped else "done"
+        text = f"{head}: {r.moves_sent} moves sent, {r.seconds:.1f} s of arm time"
+        if r.ink_deviation is not None and r.ink_deviation == r.ink_deviation:  # not NaN
+            text += (
+                f"; the ink is within {r.ink_deviation:.4f} in of the picture, "
+                f"{r.ink_coverage:.0%} of it drawn"
+            )
+        if r.lost_steps is not None and r.lost_steps.any():
+            text += f"; {int(abs(r.lost_steps).sum())} half-steps lost"
+        return text

@@ -1,0 +1,366 @@
+"""The widgets: ``SketchPad`` (draw, and the arm draws it) and ``TeachPendant`` (Figure 5-1).
+
+Both are ipywidgets boxes around the plain logic of ``tmlib.widgets.sketch``
+and ``tmlib.widgets.pendant``: every button and canvas event calls one of
+their functions, and whatever goes wrong is shown in the widget's message line
+(``last_message``), never left in a log the student does not see. So a
+notebook can drive them from code as well as by hand::
+
+    pad.handle_event({"type": "down", "x": 100, "y": 200})   # what the canvas sends
+    pad.load_shape("house"); pad.draw_it(wait=True)
+    pendant.press("B+"); pendant.model.readout()
+
+Stable hooks for browser tests: every button carries a class ``tm-<name>``
+(``tm-undo``, ``tm-clear``, ``tm-draw``, ``tm-stop``, ``tm-jog-B-plus``,
+``tm-jog-B-minus``, ... ``tm-speed``, ``tm-grip``, ``tm-free``), the message
+line ``tm-message``, the readout ``tm-readout``, and the canvas
+``data-tm="sketch-canvas"``.
+"""
+
+from __future__ import annotations
+
+import html
+
+import ipywidgets as w
+import numpy as np
+
+from .. import arm as _arm
+from ..drawing import LETTER, MENU, SHAPES, place
+from .canvas import SketchCanvas
+from .jobs import JobRunner
+from .pendant import JOG_KEYS, JOG_MEANING, PendantModel, running_job, stop_arm
+from .sketch import FOLLOW_CLEARANCE, SketchModel, follow_stroke, route_event
+
+__all__ = ["SketchPad", "TeachPendant"]
+
+_BLANK = "(pick a picture)"
+
+
+def _button(label, name, tooltip="", style=""):
+    b = w.Button(description=label, tooltip=tooltip or label, button_style=style)
+    b.add_class(f"tm-{name}")
+    b.layout.width = "auto"
+    return b
+
+
+def _message_html(text, error):
+    color = "#b00020" if error else "#333"
+    return f'<span style="color:{color}">{html.escape(text)}</span>'
+
+
+class _Messages:
+    """The message line every widget here has."""
+
+    def _setup_message(self):
+        self.message = w.HTML()
+        self.message.add_class("tm-message")
+        self.last_message = ""
+
+    def say(self, text: str, error: bool = False) -> str:
+        """Show ``text`` in the widget's message line (red for an error); returns it."""
+        self.last_message = text
+        self.message.value = _message_html(text, error)
+        return text
+
+    def _safely(self, action, *args):
+        """Run a handler: an unexpected error is shown, not lost in the kernel's log."""
+        try:
+            return action(*args)
+        except Exception as e:  # the widget's edge: show it to the student
+            self.say(f"{type(e).__name__}: {e}", error=True)
+            return None
+
+
+def _window_widgets(view):
+    return [win for win in getattr(view, "windows", []) if isinstance(win, w.Widget)]
+
+
+class SketchPad(w.VBox, _Messages):
+    """Draw on the calibration sheet with the mouse; the 3D arm follows each stroke,
+    and "draw it" sends the sketch to ``arm`` as a drawing job.
+
+    ``arm`` is a Teachmover client (None: no "draw it"); ``view`` an ``ArmView``
+    (None: a new one in the widget, a ``NotebookWindow``); ``width`` the pad's
+    size in pixels (the sheet's 11 in across). ``follow`` animates the arm
+    along every new stroke at ``fps``. ``speed``, ``use_approach`` and
+    ``plan_options`` go to the drawing job and ``plan_drawing``.
+
+    Kernel-side state a notebook can read: ``model.strokes`` (pad pixels),
+    ``model.sheet_strokes()`` (inches), ``view.pose`` (the joint angles the
+    view shows), ``last_frames`` (the registers of the last stroke followed),
+    ``runner`` (the last job), ``last_message``.
+
+    >>> from tmlib.viz import ArmView
+    >>> pad = SketchPad(view=ArmView())
+    >>> for e in [{"type": "down", "x": 275, "y": 275}, {"type": "move", "x": 325, "y": 275},
+    ...           {"type": "up"}]:
+    ...     pad.handle_event(e)
+    >>> pad.model.strokes, pad.last_message
+    ([[(275.0, 275.0), (325.0, 275.0)]], 'stroke 1: 2 points, 1.00 in long')
+    >>> pad.view.tool_point().round(2) + 0     # the pen lifted above the stroke's end
+    array([ 5. , -1. ,  0.5])
+    """
+
+    def __init__(
+        self,
+        arm=None,
+        view=None,
+        *,
+        width: int = 550,
+        sheet=LETTER,
+        follow: bool = True,
+        fps: float = 30.0,
+        speed=None,
+        use_approach: bool = False,
+        plan_options=None,
+    ):
+        self.model = SketchModel(width, sheet=sheet)
+        if view is None:
+            from ..viz import ArmView, NotebookWindow
+
+            view = ArmView(NotebookWindow(height=self.model.height))
+        self.view = view
+        self.arm = arm
+        self.follow, self.fps = bool(follow), fps
+        self._job_options = dict(speed=speed, use_approach=use_approach, plan_options=plan_options)
+        self.runner = None
+        self.last_frames = None
+        mark = self.model.to_pixels([_arm.CAL_PT[:2]])[0].tolist()
+        self.canvas = SketchCanvas(
+            handler=self.handle_event,
+            width=self.model.width,
+            height=self.model.height,
+            ppi=self.model.ppi,
+            mark=mark,
+        )
+        self.menu = w.Dropdown(options=[_BLANK, *MENU], value=_BLANK, description="picture")
+        self.menu.add_class("tm-menu")
+        self.menu.observe(self._menu_changed, names="value")
+        self.undo_button = _button("undo", "undo", "take back the last stroke")
+        self.clear_button = _button("clear", "clear", "a blank sheet")
+        self.draw_button = _button("draw it", "draw", "send the sketch to the arm", "success")
+        self.stop_button = _button("STOP", "stop", "stop the arm", "danger")
+        self.undo_button.on_click(lambda _b: self._safely(self.undo))
+        self.clear_button.on_click(lambda _b: self._safely(self.clear))
+        self.draw_button.on_click(lambda _b: self._safely(self.draw_it))
+        self.stop_button.on_click(lambda _b: self._safely(self.stop))
+        self.progress = w.IntProgress(value=0, min=0, max=1, description="moves")
+        self.progress.add_class("tm-progress")
+        self._setup_message()
+        tools = w.HBox(
+            [self.menu, self.undo_button, self.clear_button, self.draw_button, self.stop_button]
+        )
+        super().__init__(
+            [tools, w.HBox([self.canvas, *_window_widgets(view)]), self.progress, self.message]
+        )
+        self.say("draw on the sheet: the base is below its bottom edge")
+
+    # --- strokes ---------------------------------------------------------------------
+
+    def handle_event(self, event: dict) -> None:
+        """Route one canvas event (see ``route_event``); a finished stroke is shown
+        and followed by the arm. Errors go to the message line."""
+        try:
+            stroke = route_event(self.model, event)
+        except ValueError as e:
+            self.say(str(e), error=True)
+            return
+        if event.get("type") in ("undo", "clear"):
+            self._strokes_changed()
+        elif stroke is not None:
+            self._safely(self._new_stroke, stroke)
+
+    def _new_stroke(self, stroke):
+        self._sync()
+        inches = self.model.to_sheet(stroke)
+        length = float(np.linalg.norm(np.diff(inches, axis=0), axis=1).sum())
+        text = f"stroke {len(self.model.strokes)}: {len(stroke)} points, {length:.2f} in long"
+        if not self.follow:
+            self.say(text)
+            return
+        if self.runner is not None and self.runner.running:
+            self.say(f"{text} (the arm is drawing: the view follows the job)")
+            return
+        from ..kinematics import Unreachable
+
+        try:
+            self.last_frames = follow_stroke(self.view, inches, fps=self.fps)
+        except Unreachable as e:
+            self.say(f"{text}, but the arm cannot draw it: {e}", error=True)
+            return
+        self.say(text)
+
+    def _sync(self):
+        self.canvas.strokes = [[list(p) for p in s] for s in self.model.strokes]
+
+    def _strokes_changed(self):
+        """The strokes changed other than by a new one: the canvas and the view's ink."""
+        self._sync()
+        self.view.clear_ink()
+        rows = []
+        for s in self.model.strokes:
+            if len(s) > 1:
+                rows += [*self.model.to_sheet(s), (np.nan, np.nan)]
+        if rows:
+            self.view.add_ink(np.array(rows[:-1]))
+
+    def undo(self) -> None:
+        """Take back the last stroke."""
+        self.handle_event({"type": "undo"})
+        self.say(f"undone: {len(self.model.strokes)} strokes left")
+
+    def clear(self) -> None:
+        """A blank sheet (the pad and the view's ink)."""
+        self.handle_event({"type": "clear"})
+        self.say("cleared")
+
+    def load_strokes(self, strokes, units: str = "px") -> None:
+        """Put ``strokes`` on the pad (pad pixels, or sheet inches with ``units="in"``),
+        as a saved sketch; the view shows their ink and the pen above their start."""
+        self.model.load_strokes(strokes, units=units)
+        self._strokes_changed()
+        first = self.model.to_sheet(self.model.strokes[0][:1])[0]
+        self.view.show_cart([*first, FOLLOW_CLEARANCE, -90, 0, 0])
+        self.say(f"{len(self.model.strokes)} strokes loaded")
+
+    def load_shape(self, name: str, size=None, center=None) -> None:
+        """Load a picture of the menu (``tmlib.drawing.MENU``) onto the pad, placed by
+        ``place`` (default size and centre), and show it on the 3D view."""
+        if name not in SHAPES:
+            raise ValueError(f"no picture {name!r}: the menu is {', '.join(MENU)}")
+        self.load_strokes(place(SHAPES[name], center, size, sheet=self.model.sheet), units="in")
+        self.say(f"{name}: {len(self.model.strokes)} strokes")
+
+    def _menu_changed(self, change):
+        if change["new"] != _BLANK:
+            self._safely(self.load_shape, change["new"])
+
+    # --- the arm ---------------------------------------------------------------------
+
+    def draw_it(self, wait: bool = False):
+        """Plan the sketch and draw it on the arm in a background thread; returns the
+        ``JobRunner`` (or None if there is nothing to do). ``wait`` blocks until done."""
+        if self.arm is None:
+            self.say("no arm to draw on: make the pad with SketchPad(arm=Teachmover(...))", True)
+            return None
+        if running_job(self.arm) is not None:
+            self.say("the arm is busy with a drawing job: wait, or press STOP", True)
+            return None
+        try:
+            strokes = self.model.sheet_strokes()
+        except ValueError as e:
+            self.say(str(e), error=True)
+            return None
+        self.progress.value, self.progress.max = 0, 1
+        self.runner = JobRunner(
+            self.arm,
+            strokes,
+            viewer=self.view,
+            progress=self._progress,
+            on_done=self._job_done,
+            **self._job_options,
+        )
+        self.say("planning...")
+        self.runner.start()
+        if wait:
+            self.runner.wait()
+        return self.runner
+
+    def _progress(self, done, total):
+        self.progress.max = max(int(total), 1)
+        self.progress.value = int(done)
+        self.say(f"drawing: {done} of {total} moves")
+
+    def _job_done(self, runner):
+        self.say(runner.summary(), error=runner.state == "failed")
+
+    def stop(self) -> str:
+        """STOP: end the drawing job and the move in progress."""
+        if self.arm is None:
+            return self.say("STOP: no arm")
+        text = stop_arm(self.arm)
+        if self.runner is not None and not self.runner.running:
+            text = self.runner.summary()  # how our job ended says more
+        return self.say(text)
+
+
+class TeachPendant(w.VBox, _Messages):
+    """The hand-held Teach Control of Figure 5-1 as buttons, on the Teachmover ``arm``.
+
+    Six joint keys with "-" and "+" (B S E P R G, see ``tmlib.widgets.pendant``
+    for what each moves), SPEED, GRIP, FREE and STOP, and a live readout of
+    ``arm.cart_disp()`` under them. ``view`` (an ``ArmView``) is posed after
+    every action and shown beside the keys if it is in a notebook window.
+    ``press(label)`` presses a key from code; ``buttons`` maps labels to buttons.
+
+    >>> from tmlib.client import Teachmover
+    >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+    ...     pendant = TeachPendant(arm)
+    ...     pendant.press("B+")
+    ...     pendant.readout.value.startswith("<code>x 17.860  y 1.559")
+    'B+: moved [98, 0, 0, 0, 0, 0] half-steps'
+    True
+    """
+
+    def __init__(self, arm, view=None, *, degrees=5.0, inches=0.25, free_at="Cal Pt"):
+        self.model = PendantModel(arm, degrees=degrees, inches=inches, view=view)
+        self.free_at = free_at
+        self.buttons = {}
+        rows = []
+        for key in JOG_KEYS:
+            minus = _button("\u2212", f"jog-{key}-minus", f"{key}-: {JOG_MEANING[key]}")
+            plus = _button("+", f"jog-{key}-plus", f"{key}+: {JOG_MEANING[key]}")
+            self.buttons[f"{key}-"], self.buttons[f"{key}+"] = minus, plus
+            label = w.HTML(f"<b>{key}</b>", layout=w.Layout(width="1.5em"))
+            rows.append(w.HBox([minus, label, plus]))
+        functions = [
+            ("SPEED", "speed", "the next speed: slow, medium, fast", ""),
+            ("GRIP", "grip", "close on the block or pen and squeeze it", "info"),
+            (
+                "FREE",
+                "free",
+                f"motors off (the arm falls!), then set it by hand at {free_at}",
+                "warning",
+            ),
+            ("STOP", "stop", "stop the arm", "danger"),
+        ]
+        column = []
+        for label, name, tip, style in functions:
+            self.buttons[label] = b = _button(label, name, tip, style)
+            column.append(b)
+        for label, b in self.buttons.items():
+            b.on_click(lambda _b, label=label: self.press(label))
+        self.readout = w.HTML()
+        self.readout.add_class("tm-readout")
+        self._setup_message()
+        keys = w.HBox([w.VBox(rows), w.VBox(column)])
+        super().__init__([w.HBox([keys, *_window_widgets(view)]), self.readout, self.message])
+        self._update()
+        self.say("ready: each press moves one joint")
+
+    def press(self, label: str) -> str:
+        """Press a key by its label: "B+", "B-", ... "G-", "SPEED", "GRIP", "FREE", "STOP".
+
+        Returns the message shown; the readout is updated after every key.
+        """
+        model = self.model
+        actions = {"SPEED": model.speed_key, "GRIP": model.grip, "STOP": model.stop}
+        actions["FREE"] = lambda: model.free(self.free_at)
+        if label in actions:
+            action = actions[label]
+        elif len(label) == 2 and label[0] in JOG_KEYS and label[1] in "+-":
+            key, sign = label[0], 1 if label[1] == "+" else -1
+
+            def action():
+                return model.jog(key, sign)
+        else:
+            names = ", ".join(self.buttons)
+            return self.say(f"no key {label!r}: the keys are {names}", error=True)
+        text = self._safely(action)
+        if text is not None:
+            self.say(text, error="refused" in text)
+        self._safely(self._update)
+        return self.last_message
+
+    def _update(self):
+        self.readout.value = f"<code>{html.escape(self.model.readout_text())}</code>"
