@@ -66,8 +66,15 @@ def exercise(id: str, points: float, title: str | None = None) -> Exercise:
 
 
 def _fmt(value) -> str:
-    """A number or array for a verdict: short, and the same on every machine."""
-    a = np.asarray(value)
+    """A number or array for a verdict: short, and the same on every machine.
+
+    >>> _fmt([[0], [0, 1]])              # ragged: numpy cannot make one array of it
+    '[[0], [0, 1]]'
+    """
+    try:
+        a = np.asarray(value)
+    except ValueError:  # a ragged list
+        a = np.asarray(None)
     if a.ndim == 0 and a.dtype.kind in "biuf":
         return f"{float(a):.4g}"
     if a.dtype.kind in "biuf" and a.size <= 6:
@@ -76,6 +83,21 @@ def _fmt(value) -> str:
         return f"an array of shape {a.shape}"
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _same(a, b) -> bool:
+    """Exact equality of numbers, strings, tuples or arrays, and of ragged lists of them.
+
+    >>> _same((1, 2), [1, 2]), _same([[0], [0, 1]], [[0], [0, 1]]), _same([[0], [1]], [[0], [0, 1]])
+    (True, True, False)
+    """
+    try:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+    except (TypeError, ValueError):  # ragged: numpy cannot make one array of it
+        try:
+            return bool(a == b)
+        except (TypeError, ValueError):
+            return False
 
 
 def _is_not_done(value) -> bool:
@@ -175,11 +197,7 @@ class Exercise:
         """
         if _is_not_done(actual):
             return self._add(False, points, f"{msg}: {_NOT_DONE}")
-        try:
-            same = bool(np.array_equal(np.asarray(actual), np.asarray(expected)))
-        except (TypeError, ValueError):
-            same = False
-        if same:
+        if _same(actual, expected):
             return self._add(True, points, f"{msg} is right")
         text = f"{msg} is {_fmt(actual)}, expected {_fmt(expected)}"
         return self._add(False, points, text + self._explain(actual, hint, mistakes, None))
@@ -205,7 +223,7 @@ class Exercise:
         for message, wrong in (mistakes or {}).items():
             try:
                 if tol is None:
-                    matches = np.array_equal(np.asarray(got), np.asarray(wrong))
+                    matches = _same(got, wrong)
                 else:
                     wrong = np.asarray(wrong, dtype=float)
                     matches = wrong.shape == np.shape(got) and np.allclose(
