@@ -7,11 +7,13 @@ STAMP := $(VENV)/.installed
 
 .PHONY: lab test lint bench clean
 
-# The venv is (re)installed when pyproject.toml changes; otherwise reused.
-$(STAMP): pyproject.toml
+# The venv is (re)installed when pyproject.toml or constraints.txt changes.
+# constraints.txt pins the versions the notebooks' saved outputs were made
+# with (SymPy prints, matplotlib draws, numpy rounds): nbval compares them.
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 lab: $(STAMP)
