@@ -9,7 +9,9 @@ The way a picture goes (each step a function you can look at on its own):
 3. ``plan_drawing`` checks every pen-down point is reachable with the pen
    straight down and turns the strokes into ``@STEP`` moves that keep the pen
    within a tolerance (0.01 in) of the lines;
-4. a drawing job (a Teachmover client) sends ``plan.relative_steps()``.
+4. ``DrawingJob(arm, plan).run()`` sends the moves to a Teachmover,
+   simulated or real, and reports the time and (on the simulator) how far
+   the ink is from the picture.
 
 >>> from tmlib.drawing import SHAPES, place, plan_drawing
 >>> plan = plan_drawing(place(SHAPES["house"], size=3))
@@ -18,10 +20,20 @@ The way a picture goes (each step a function you can look at on its own):
 >>> plan.relative_steps().shape
 (35, 6)
 
-This package imports only numpy and tmlib; matplotlib loads inside the
-plotting functions.
+This package imports only numpy and tmlib (with pyserial, for the client);
+matplotlib loads inside the plotting functions.
 """
 
+from .job import (
+    APPROACH_HEIGHT,
+    DrawingJob,
+    JobMove,
+    JobReport,
+    ink_coverage,
+    ink_deviation,
+    ink_gap,
+    text_progress,
+)
 from .planning import (
     DEFAULT_CLEARANCE,
     DEFAULT_TOLERANCE,
@@ -56,10 +68,14 @@ from .strokes import (
 
 __all__ = [
     "A4",
+    "APPROACH_HEIGHT",
     "DEFAULT_CENTER",
     "DEFAULT_CLEARANCE",
     "DEFAULT_SIZE",
     "DEFAULT_TOLERANCE",
+    "DrawingJob",
+    "JobMove",
+    "JobReport",
     "KINDS",
     "LETTER",
     "MENU",
@@ -75,6 +91,9 @@ __all__ = [
     "check_reachable",
     "connect_the_dots",
     "fit_unit_box",
+    "ink_coverage",
+    "ink_deviation",
+    "ink_gap",
     "interpolate",
     "nearest_registers",
     "parse_points",
@@ -85,6 +104,7 @@ __all__ = [
     "plot_strokes",
     "read_points",
     "resample",
+    "text_progress",
     "to_inches",
     "waypoint_deviations",
 ]
