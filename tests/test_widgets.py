@@ -4,6 +4,7 @@ from code, and the arm they drive (the real client on the real simulator)."""
 import contextlib
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -37,7 +38,7 @@ from tmlib.widgets import (
     running_job,
 )
 from tmlib.widgets.canvas import CANVAS_ESM, SketchCanvas
-from tmlib.widgets.sketch import FOLLOW_CLEARANCE, FOLLOW_SPACING
+from tmlib.widgets.sketch import EVENT_TYPES, FOLLOW_CLEARANCE, FOLLOW_SPACING
 
 ROOT_DIR = Path(__file__).resolve().parents[1]
 SIM = "teachmover://sim?timescale=0"
@@ -51,6 +52,11 @@ def events(*points, end=True):
     if end:
         out.append({"type": "up"})
     return out
+
+
+def readout_cells(pendant):
+    """The pendant's readout as the browser shows it: name -> text of its cell."""
+    return dict(re.findall(r'data-tm="readout-(\w+)">([^<]*)<', pendant.readout.value))
 
 
 def received(sim):
@@ -214,6 +220,17 @@ def test_an_unreachable_stroke_is_a_message_in_the_widget_not_an_exception():
         follow_frames(pad.model.to_sheet(pad.model.strokes[0]))
 
 
+def test_a_click_is_a_dot_the_arm_dabs():
+    pad = SketchPad(view=ArmView())
+    for e in events((275, 275)):
+        pad.handle_event(e)
+    assert pad.model.strokes == [[(275, 275)]]
+    on_paper = kinematics.cart_disp(pad.last_frames)
+    assert np.abs(on_paper[:, :2] - [5, 0]).max() < 0.012  # straight down and up at Cal Pt
+    assert on_paper[:, 2].min() == pytest.approx(0, abs=0.012)
+    assert pad.last_message == "stroke 1: a dot"
+
+
 def test_undo_and_clear_redraw_the_view_ink_and_the_canvas():
     pad = SketchPad(view=ArmView())
     for e in events((100, 100), (200, 100)) + events((100, 200), (200, 200)):
@@ -302,8 +319,13 @@ def test_jog_keys_move_the_simulated_arm_and_the_readout_follows():
                 readout = pendant.model.readout()
                 assert list(readout.values()) == pytest.approx(arm.cart_disp().tolist())
                 assert np.allclose(view.pose, joints.steps_to_angles(arm.steps))
-                r = arm.cart_disp()
-                assert f"x {r[0]:.3f}  y {r[1]:.3f}  z {r[2]:.3f} in" in pendant.readout.value
+                shown = readout_cells(pendant)
+                assert [float(shown[n]) for n in "x y z".split()] == pytest.approx(
+                    arm.cart_disp()[:3], abs=5e-4
+                )
+                assert [float(shown[n]) for n in ("pitch", "roll")] == pytest.approx(
+                    arm.cart_disp()[3:5], abs=0.05
+                )
         # The buttons call the same handlers.
         pendant.buttons["B+"].click()
         assert arm.registers[0] == jog_steps("B", 1)[0]
@@ -336,7 +358,7 @@ def test_speed_cycles_through_the_named_speeds_and_is_used_for_moves():
             "SPEED: fast (SP 240)",
             "SPEED: slow (SP 140)",
         ]
-        assert arm.speed == 140 and "SP 140" in pendant.readout.value
+        assert arm.speed == 140 and readout_cells(pendant)["sp"] == "140"
         with pytest.raises(ValueError, match="speed"):
             pendant.model.set_speed(300)
         assert [sp for _, sp in SPEEDS] == [140, 190, 240]
@@ -352,7 +374,7 @@ def test_grip_closes_on_a_block_and_reports_its_width():
         assert text.startswith("GRIP: holding 1.2")
         width = float(text.split()[2])
         assert width == pytest.approx(1.25, abs=0.01)
-        assert f"grip {arm.cart_disp()[5]:.3f} in" in pendant.readout.value
+        assert readout_cells(pendant)["grip"] == f"{arm.cart_disp()[5]:.3f}"
 
 
 def test_free_on_the_simulator_turns_the_motors_off_and_sets_the_arm_at_cal_pt():
@@ -387,6 +409,9 @@ def test_free_on_a_real_arm_warns_first_and_then_resets():
         text = pendant.press("FREE")
         assert "the arm falls" in text and "press FREE again" in text
         assert received(sim) == sent and sim.registers[0] == 98  # nothing sent yet
+        pendant.press("B-")  # another key first: FREE warns again
+        assert "the arm falls" in pendant.press("FREE")
+        assert sim.registers[0] == 0 and sim.firmware.motor_current is True
         text = pendant.press("FREE")
         assert text.startswith("FREE: motors off; set the arm by hand at Cal Pt")
         assert sim.registers == [0] * 6 and sim.firmware.motor_current is False
@@ -499,8 +524,11 @@ def test_canvas_javascript_parses(tmp_path):
     module.write_text(CANVAS_ESM, encoding="utf-8")
     done = subprocess.run(["node", "--check", str(module)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    for hook in ('dataset.tm = "sketch-canvas"', "export default { render }", 'type: "down"'):
+    for hook in ('dataset.tm = "sketch-canvas"', "export default { render }"):
         assert hook in CANVAS_ESM
+    # Every message the canvas sends is one the kernel routes.
+    sent = set(re.findall(r'model\.send\(\{ type: "(\w+)"', CANVAS_ESM))
+    assert sent == {"down", "move", "up"} and sent <= set(EVENT_TYPES)
 
 
 def test_canvas_messages_reach_the_pad():

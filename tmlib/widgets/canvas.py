@@ -82,10 +82,10 @@ function render({ model, el }) {
   }
 
   function at(event) {  // pad pixels, whatever size the page shows the canvas at
-    const box = canvas.getBoundingClientRect();
+    const box = canvas.getBoundingClientRect();  // includes the border: clientLeft/Top skip it
     return [
-      (event.clientX - box.left) * canvas.width / box.width,
-      (event.clientY - box.top) * canvas.height / box.height,
+      (event.clientX - box.left - canvas.clientLeft) * canvas.width / canvas.clientWidth,
+      (event.clientY - box.top - canvas.clientTop) * canvas.height / canvas.clientHeight,
     ];
   }
 

@@ -186,11 +186,12 @@ class PendantModel:
         self.degrees, self.inches = degrees, inches
         self.view = view
         self.message = ""
+        self.failed = False  #: whether the last action did nothing (refused, warned, failed)
         self._free_armed = False
         self._show()
 
-    def _say(self, text: str) -> str:
-        self.message = text
+    def _say(self, text: str, failed: bool = False) -> str:
+        self.message, self.failed = text, failed
         return text
 
     def _busy(self):
@@ -206,16 +207,17 @@ class PendantModel:
         """Run ``action()``; an error from the arm becomes the message."""
         from ..client import TeachmoverError
 
+        self._free_armed = False  # any other key cancels a FREE waiting for its second press
         busy = self._busy()
         if busy:
-            return self._say(f"{what}: refused, {busy}")
+            return self._say(f"{what}: refused, {busy}", failed=True)
         try:
             text = action()
         except Unreachable as e:
-            return self._say(f"{what}: refused, nothing moved. {e}")
+            return self._say(f"{what}: refused, nothing moved. {e}", failed=True)
         except TeachmoverError as e:
             self._show()
-            return self._say(f"{what}: {e}")
+            return self._say(f"{what}: {e}", failed=True)
         self._show()
         return self._say(text)
 
@@ -252,6 +254,7 @@ class PendantModel:
 
     def set_speed(self, sp: int) -> str:
         """Set the speed to SP ``sp`` (0-245, larger is faster)."""
+        self._free_armed = False
         self.arm.speed = sp  # the client checks it
         names = {v: n for n, v in SPEEDS}
         label = f"{names[sp]} (SP {sp})" if sp in names else f"SP {sp}"
@@ -279,13 +282,14 @@ class PendantModel:
         named_pose_steps(at)  # checks the name
         busy = self._busy()
         if busy:
-            return self._say(f"FREE: refused, {busy}")
+            return self._say(f"FREE: refused, {busy}", failed=True)
         sim = self.arm.simulator
         if sim is None and not (confirm or self._free_armed):
             self._free_armed = True
             return self._say(
                 "FREE turns the motors off and the arm falls under its own weight: hold it, "
-                f"then press FREE again, and set it by hand at {at}"
+                f"then press FREE again, and set it by hand at {at}",
+                failed=True,
             )
         self._free_armed = False
 
@@ -306,6 +310,7 @@ class PendantModel:
         reply 2); a program cannot press a real arm's, so there the job stops
         after the move in progress and the message says so.
         """
+        self._free_armed = False
         text = stop_arm(self.arm)
         self._show()
         return self._say(text)

@@ -31,7 +31,7 @@ from .jobs import JobRunner
 from .pendant import JOG_KEYS, JOG_MEANING, PendantModel, running_job, stop_arm
 from .sketch import FOLLOW_CLEARANCE, SketchModel, follow_stroke, route_event
 
-__all__ = ["SketchPad", "TeachPendant"]
+__all__ = ["SketchPad", "TeachPendant", "readout_table"]
 
 _BLANK = "(pick a picture)"
 
@@ -174,7 +174,10 @@ class SketchPad(w.VBox, _Messages):
         self._sync()
         inches = self.model.to_sheet(stroke)
         length = float(np.linalg.norm(np.diff(inches, axis=0), axis=1).sum())
-        text = f"stroke {len(self.model.strokes)}: {len(stroke)} points, {length:.2f} in long"
+        n = len(self.model.strokes)
+        text = f"stroke {n}: {len(stroke)} points, {length:.2f} in long"
+        if len(stroke) == 1:
+            text = f"stroke {n}: a dot"
         if not self.follow:
             self.say(text)
             return
@@ -297,7 +300,7 @@ class TeachPendant(w.VBox, _Messages):
     >>> with Teachmover("teachmover://sim?timescale=0") as arm:
     ...     pendant = TeachPendant(arm)
     ...     pendant.press("B+")
-    ...     pendant.readout.value.startswith("<code>x 17.860  y 1.559")
+    ...     '<td data-tm="readout-y">1.559</td>' in pendant.readout.value
     'B+: moved [98, 0, 0, 0, 0, 0] half-steps'
     True
     """
@@ -310,8 +313,15 @@ class TeachPendant(w.VBox, _Messages):
         for key in JOG_KEYS:
             minus = _button("\u2212", f"jog-{key}-minus", f"{key}-: {JOG_MEANING[key]}")
             plus = _button("+", f"jog-{key}-plus", f"{key}+: {JOG_MEANING[key]}")
+            for b in (minus, plus):
+                b.layout.width = "2.8em"
             self.buttons[f"{key}-"], self.buttons[f"{key}+"] = minus, plus
-            label = w.HTML(f"<b>{key}</b>", layout=w.Layout(width="1.5em"))
+            name = JOG_MEANING[key].split(":")[0]
+            label = w.HTML(
+                f'<div style="text-align:center;line-height:1.1"><b>{key}</b><br>'
+                f'<small style="color:#666">{name}</small></div>',
+                layout=w.Layout(width="4.5em"),
+            )
             rows.append(w.HBox([minus, label, plus]))
         functions = [
             ("SPEED", "speed", "the next speed: slow, medium, fast", ""),
@@ -319,7 +329,7 @@ class TeachPendant(w.VBox, _Messages):
             (
                 "FREE",
                 "free",
-                f"motors off (the arm falls!), then set it by hand at {free_at}",
+                f"motors off (the arm falls!), then set by hand at {free_at}",
                 "warning",
             ),
             ("STOP", "stop", "stop the arm", "danger"),
@@ -327,14 +337,17 @@ class TeachPendant(w.VBox, _Messages):
         column = []
         for label, name, tip, style in functions:
             self.buttons[label] = b = _button(label, name, tip, style)
+            b.layout.width = "6.5em"
             column.append(b)
+        self.buttons["STOP"].layout.height = "4.5em"
         for label, b in self.buttons.items():
             b.on_click(lambda _b, label=label: self.press(label))
+        title = w.HTML("<b>Teach Control</b> <small>(thesis Figure 5-1)</small>")
         self.readout = w.HTML()
         self.readout.add_class("tm-readout")
         self._setup_message()
-        keys = w.HBox([w.VBox(rows), w.VBox(column)])
-        super().__init__([w.HBox([keys, *_window_widgets(view)]), self.readout, self.message])
+        keys = w.VBox([title, w.HBox([w.VBox(rows), w.VBox(column)]), self.readout])
+        super().__init__([w.HBox([keys, *_window_widgets(view)]), self.message])
         self._update()
         self.say("ready: each press moves one joint")
 
@@ -358,9 +371,30 @@ class TeachPendant(w.VBox, _Messages):
             return self.say(f"no key {label!r}: the keys are {names}", error=True)
         text = self._safely(action)
         if text is not None:
-            self.say(text, error="refused" in text)
+            self.say(text, error=model.failed)
         self._safely(self._update)
         return self.last_message
 
     def _update(self):
-        self.readout.value = f"<code>{html.escape(self.model.readout_text())}</code>"
+        self.readout.value = readout_table(self.model.readout(), self.model.speed)
+
+
+_READOUT_UNITS = {"x": "in", "y": "in", "z": "in", "pitch": "deg", "roll": "deg", "grip": "in"}
+
+
+def readout_table(values: dict, speed: int) -> str:
+    """The pendant's readout: ``cart_disp`` by name as an HTML table, each value in a
+    cell ``data-tm="readout-<name>"`` (for browser tests).
+
+    >>> cells = readout_table({"x": 5, "y": 0, "z": 0, "pitch": -90, "roll": 0, "grip": 0}, 240)
+    >>> '<td data-tm="readout-pitch">-90.0</td>' in cells
+    True
+    """
+    head = "".join(f"<th>{n} ({u})</th>" for n, u in _READOUT_UNITS.items()) + "<th>SP</th>"
+    cells = "".join(
+        f'<td data-tm="readout-{n}">{values[n]:.{1 if u == "deg" else 3}f}</td>'
+        for n, u in _READOUT_UNITS.items()
+    )
+    cells += f'<td data-tm="readout-sp">{speed}</td>'
+    style = "font-family:monospace;text-align:right;border-spacing:0.8em 0"
+    return f'<table style="{style}"><tr>{head}</tr><tr>{cells}</tr></table>'
