@@ -477,6 +477,27 @@ def test_stop_during_a_drawing_job_in_its_thread_stops_it():
         assert pendant.press("B+").startswith("B+: moved")
 
 
+def test_resume_after_stop_finishes_the_picture():
+    url = "teachmover://sim?timescale=0.1&pose=Cal+Pt--"
+    with Teachmover(url, pose="Cal Pt--") as arm:
+        pad = SketchPad(arm, ArmView())
+        assert pad.resume() is None and pad.last_message == "nothing to resume: press draw it"
+        pad.load_shape("square", size=2)
+        runner = pad.draw_it()
+        deadline = time.monotonic() + 30
+        while pad.progress.value < 4 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        pad.stop_button.click()
+        assert runner.state == "stopped" and runner.report.done < runner.report.total
+        pad.resume_button.click()
+        runner.wait(timeout=30)
+        report = runner.report
+        assert runner.state == "done" and report.done == report.total
+        assert report.ink_coverage == 1.0 and report.ink_deviation <= 0.011
+        assert pad.progress.value == pad.progress.max == report.total
+        assert pad.last_message.startswith("done")
+
+
 def test_stop_from_the_pad_while_planning_or_drawing_ends_the_job():
     url = "teachmover://sim?timescale=0.1&pose=Cal+Pt--"
     with Teachmover(url, pose="Cal Pt--") as arm:
@@ -555,6 +576,7 @@ def test_every_control_has_a_stable_class_for_browser_tests():
         assert f"tm-{label.lower()}" in classes[label]
     assert "tm-readout" in pendant.readout._dom_classes
     for widget, name in [
+        (pad.resume_button, "resume"),
         (pad.undo_button, "undo"),
         (pad.clear_button, "clear"),
         (pad.draw_button, "draw"),

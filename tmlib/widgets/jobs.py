@@ -91,30 +91,52 @@ class JobRunner:
         if self.state != "new":
             self._thread.join(timeout)
 
-    def _work(self):
+    def resume(self) -> JobRunner:
+        """Carry on after a STOP, in a new thread (``DrawingJob.resume``: from wherever
+        the arm is to the interrupted move's target, then the rest); returns the runner."""
+        if self.state != "stopped" or self._job is None:
+            why = "it stopped before its first move" if self.state == "stopped" else self.state
+            raise RuntimeError(f"only a job stopped while drawing can resume ({why})")
+        with self._lock:
+            self._stop_asked = False
+            self.state = "drawing"
+        register_job(self.arm, self)
+        self._thread = threading.Thread(
+            target=self._work, args=(True,), name="tmlib drawing job", daemon=True
+        )
+        self._thread.start()
+        return self
+
+    def _work(self, resume=False):
         t0 = time.monotonic()
         try:
-            from ..drawing import plan_drawing
-
-            self.plan = plan_drawing(self.strokes, **self._plan_options)
-            from ..drawing.job import DrawingJob
-
-            with self._lock:
-                if self._stop_asked:
-                    self.state = "stopped"
-                    return
-                self._job = DrawingJob(self.arm, self.plan, **self._job_options)
-                self.state = "drawing"
-            self.report = self._job.run()
-            self.state = "stopped" if self.report.stopped else "done"
+            if resume:
+                self.report = self._job.resume()
+            else:
+                self.report = self._plan_and_run()
+            if self.report is not None:
+                self.state = "stopped" if self.report.stopped else "done"
         except Exception as e:  # the thread's end: everything is reported, nothing escapes
             self.error = f"{type(e).__name__}: {e}"
             self.state = "failed"
         finally:
-            self.seconds = time.monotonic() - t0
+            self.seconds += time.monotonic() - t0
             register_job(self.arm, None)
             if self._on_done is not None:
                 self._on_done(self)
+
+    def _plan_and_run(self):
+        from ..drawing import plan_drawing
+        from ..drawing.job import DrawingJob
+
+        self.plan = plan_drawing(self.strokes, **self._plan_options)
+        with self._lock:
+            if self._stop_asked:
+                self.state = "stopped"
+                return None
+            self._job = DrawingJob(self.arm, self.plan, **self._job_options)
+            self.state = "drawing"
+        return self._job.run()
 
     def summary(self) -> str:
         """One line for the student: what the job is doing, or how it ended.

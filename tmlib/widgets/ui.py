@@ -11,7 +11,7 @@ notebook can drive them from code as well as by hand::
     pendant.press("B+"); pendant.model.readout()
 
 Stable hooks for browser tests: every button carries a class ``tm-<name>``
-(``tm-undo``, ``tm-clear``, ``tm-draw``, ``tm-stop``, ``tm-jog-B-plus``,
+(``tm-undo``, ``tm-clear``, ``tm-draw``, ``tm-resume``, ``tm-stop``, ``tm-jog-B-plus``,
 ``tm-jog-B-minus``, ... ``tm-speed``, ``tm-grip``, ``tm-free``), the message
 line ``tm-message``, the readout ``tm-readout``, and the canvas
 ``data-tm="sketch-canvas"``.
@@ -139,16 +139,25 @@ class SketchPad(w.VBox, _Messages):
         self.undo_button = _button("undo", "undo", "take back the last stroke")
         self.clear_button = _button("clear", "clear", "a blank sheet")
         self.draw_button = _button("draw it", "draw", "send the sketch to the arm", "success")
+        self.resume_button = _button("resume", "resume", "carry on after a STOP")
         self.stop_button = _button("STOP", "stop", "stop the arm", "danger")
         self.undo_button.on_click(lambda _b: self._safely(self.undo))
         self.clear_button.on_click(lambda _b: self._safely(self.clear))
         self.draw_button.on_click(lambda _b: self._safely(self.draw_it))
+        self.resume_button.on_click(lambda _b: self._safely(self.resume))
         self.stop_button.on_click(lambda _b: self._safely(self.stop))
         self.progress = w.IntProgress(value=0, min=0, max=1, description="moves")
         self.progress.add_class("tm-progress")
         self._setup_message()
         tools = w.HBox(
-            [self.menu, self.undo_button, self.clear_button, self.draw_button, self.stop_button]
+            [
+                self.menu,
+                self.undo_button,
+                self.clear_button,
+                self.draw_button,
+                self.resume_button,
+                self.stop_button,
+            ]
         )
         super().__init__(
             [tools, w.HBox([self.canvas, *_window_widgets(view)]), self.progress, self.message]
@@ -276,6 +285,21 @@ class SketchPad(w.VBox, _Messages):
 
     def _job_done(self, runner):
         self.say(runner.summary(), error=runner.state == "failed")
+
+    def resume(self, wait: bool = False):
+        """Carry on with the job the last STOP ended; returns its ``JobRunner`` (or None)."""
+        runner = self.runner
+        if runner is None or runner.state != "stopped" or runner.report is None:
+            self.say("nothing to resume: press draw it", error=True)
+            return None
+        if running_job(self.arm) is not None:
+            self.say("the arm is busy with a drawing job: wait, or press STOP", True)
+            return None
+        self.say("resuming...")
+        runner.resume()
+        if wait:
+            runner.wait()
+        return runner
 
     def stop(self) -> str:
         """STOP: end the drawing job and the move in progress."""
