@@ -455,3 +455,14 @@ def test_the_checks_import_light():
     code = "import sys, tmlib.course.check; print({'nbclient', 'nbformat'} & set(sys.modules))"
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert run.stdout == "set()\n"
+
+
+def test_a_kernel_that_never_starts_gives_results_that_say_so(tmp_path, monkeypatch):
+    broken = tmp_path / "broken-site"
+    broken.mkdir()
+    (broken / "sitecustomize.py").write_text('raise SystemExit("no kernel today")\n')
+    monkeypatch.setenv("PYTHONPATH", str(broken))  # the kernel inherits it; this process is up
+    res = _grade_nb(_hanging_nb("def spin():\n    return 1"), tmp_path, total_timeout=60)
+    assert res["score"] == 0 and len(res["tests"]) == 2
+    assert "the notebook could not be run: the kernel did not start" in res["output"]
+    assert all(t["output"].startswith("not run:") for t in res["tests"])

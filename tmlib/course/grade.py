@@ -42,6 +42,7 @@ __all__ = ["CELL_TIMEOUT", "TOTAL_TIMEOUT", "grade", "write_results", "summary",
 CELL_TIMEOUT = 60.0  #: seconds a cell may run before it is interrupted
 TOTAL_TIMEOUT = 600.0  #: seconds the whole notebook may run
 _WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+_START_ATTEMPTS = 3  # tries to start a kernel before giving up
 _KILL_GRACE = 10.0  # seconds past the total before a kernel that ignores interrupts is killed
 
 
@@ -74,14 +75,33 @@ def _cell_errors(cell) -> str | None:
     return None
 
 
+class _NoKernel(RuntimeError):
+    """The kernel did not start: worth another try, it says nothing about the submission."""
+
+
 def _run(nb, cwd, env, cell_timeout, total_timeout):
-    """Run ``nb`` in place. Returns (per-cell events, why the run stopped early or None)."""
+    """Run ``nb`` in place. Returns (per-cell events, why the run stopped early or None).
+
+    A kernel that fails to start (on a busy machine, two kernels can race for a
+    port) is started again, up to ``_START_ATTEMPTS`` times.
+    """
+    for attempt in range(1, _START_ATTEMPTS + 1):
+        try:
+            return _run_once(nb, cwd, env, cell_timeout, total_timeout)
+        except _NoKernel as e:
+            if attempt == _START_ATTEMPTS:
+                return {}, f"the notebook could not be run: the kernel did not start ({e})"
+    raise AssertionError("unreachable")
+
+
+def _run_once(nb, cwd, env, cell_timeout, total_timeout):
     from nbclient.exceptions import DeadKernelError
 
     client = _client(nb, cwd, cell_timeout, allow_errors=True, interrupt_on_timeout=True)
     events: dict[int, dict] = {}
     start = time.monotonic()
     watchdog_fired = threading.Event()
+    started = False
 
     def kill():
         watchdog_fired.set()
@@ -95,6 +115,7 @@ def _run(nb, cwd, env, cell_timeout, total_timeout):
     try:
         watchdog.start()
         with client.setup_kernel(env=env, stderr=subprocess.DEVNULL):
+            started = True
             for index, cell in enumerate(nb.cells):
                 if cell.cell_type != "code" or not cell.source.strip():
                     continue
@@ -118,7 +139,9 @@ def _run(nb, cwd, env, cell_timeout, total_timeout):
                     "timed_out": took >= client.timeout,
                     "limit": client.timeout,
                 }
-    except Exception as e:  # the kernel did not start, or the run broke in a way we cannot help
+    except Exception as e:  # the run broke in a way the submission cannot be blamed for
+        if not started and not watchdog_fired.is_set():
+            raise _NoKernel(f"{type(e).__name__}: {e}") from e
         return events, f"the notebook could not be run: {type(e).__name__}: {e}"
     finally:
         watchdog.cancel()
