@@ -4,10 +4,13 @@
   package (Playwright's own browsers are not used). Each ``page`` gets a fresh
   browser context; the profile is Playwright's own temporary directory, deleted
   when the browser closes. If Chromium cannot start, the test FAILS and says why.
-* ``lab``: one JupyterLab server for the whole run, on 127.0.0.1 and a free
-  port, with a random token, every Jupyter/IPython directory in a temporary
-  one, and a temporary notebook folder. It is shut down (kernels first) and
-  waited for at the end; a leftover process fails the run.
+* ``lab``: one JupyterLab server for the whole run (``lab_server``), on
+  127.0.0.1 and a free port, with a random token, every Jupyter/IPython
+  directory in a temporary one, and a temporary notebook folder; each test's
+  kernels are shut down after it. The server is shut down (kernels first) and
+  waited for at the end; a leftover process fails the run. ``lab.open``,
+  ``run_all``, ``run_cell``, ``execute``, ``value`` and ``wait_for`` drive a
+  notebook in a page and read the kernel's state.
 * ``shots``: a screenshot of each check, saved under ``artifacts/browser/``
   (not committed) and returned as an RGB array for the pixel checks.
 """
@@ -97,13 +100,20 @@ class Console:
         page.on("console", lambda m: m.type == "error" and self.errors.append(f"console: {m.text}"))
 
 
-@pytest.fixture
-def page(browser):
+def new_page(browser):
+    """A page in a fresh browser context (its own cookies and storage), 1280x900 CSS px
+    at one device pixel each; ``page.console.errors`` collects what went wrong in it."""
     context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
     page = context.new_page()
     page.console = Console(page)
+    return page
+
+
+@pytest.fixture
+def page(browser):
+    page = new_page(browser)
     yield page
-    context.close()
+    page.context.close()
 
 
 # --- screenshots and pixels ------------------------------------------------------------
@@ -148,9 +158,25 @@ def not_background(image: np.ndarray, threshold: int = 30) -> np.ndarray:
 # --- the meshcat viewer in a page ----------------------------------------------------
 
 
+def drag(page, canvas, points, size):
+    """Draw with the mouse on ``canvas`` through ``points``, pixels of a canvas of
+    ``size`` (width, height) however large the page shows it; one small mouse step
+    between points, as a hand moves."""
+    box = canvas.bounding_box()
+    sx, sy = box["width"] / size[0], box["height"] / size[1]
+    at = [(box["x"] + x * sx, box["y"] + y * sy) for x, y in points]
+    page.mouse.move(*at[0])
+    page.mouse.down()
+    for x, y in at[1:]:
+        page.mouse.move(x, y, steps=2)
+    page.mouse.up()
+
+
 def wait_for_webgl(page, locator, timeout=30_000):
-    """Wait for a WebGL canvas under ``locator`` that has drawn at least once; return it."""
-    canvas = locator.locator("canvas").first
+    """Wait for the (first) WebGL canvas under ``locator``, sized and drawing; return it.
+
+    Canvases marked ``data-tm`` (the widgets' 2D ones, as the sketch pad) are not it."""
+    canvas = locator.locator("canvas:not([data-tm])").first
     canvas.wait_for(state="attached", timeout=timeout)
     canvas.scroll_into_view_if_needed()
     page.wait_for_function(
@@ -192,6 +218,13 @@ class Lab:
             text = r.read()
         return json.loads(text) if text else None
 
+    def shutdown_kernels(self) -> None:
+        """End every session and kernel (the next test starts afresh)."""
+        for session in self.api("GET", "api/sessions"):
+            self.api("DELETE", f"api/sessions/{session['id']}")
+        for kernel in self.api("GET", "api/kernels"):
+            self.api("DELETE", f"api/kernels/{kernel['id']}")
+
     def log_tail(self, n=40) -> str:
         return "\n".join(self.log.read_text(errors="replace").splitlines()[-n:])
 
@@ -199,6 +232,8 @@ class Lab:
 
     def open(self, page, name, timeout=60_000):
         """Open notebook ``name`` (in ``root``) in ``page`` and wait for its kernel."""
+        if not (self.root / name).is_file():
+            raise FileNotFoundError(f"no notebook {name} in {self.root}")
         page.goto(f"{self.url}lab/tree/{name}?reset&token={self.token}")
         page.wait_for_function(
             """(name) => {
@@ -273,6 +308,22 @@ class Lab:
         cell = page.locator(".jp-Notebook .jp-Cell").nth(result["index"])
         return cell.locator(".jp-OutputArea")
 
+    def value(self, page, expression: str):
+        """The value of a Python ``expression`` in the open notebook's kernel, through JSON."""
+        code = f"import json as _json\nprint(_json.dumps({expression}))"
+        return json.loads(self.execute(page, code))
+
+    def wait_for(self, page, expression: str, timeout: float = 30.0):
+        """Poll the kernel until ``expression`` is true; return its value (fails at timeout)."""
+        end = time.monotonic() + timeout
+        while True:
+            value = self.value(page, expression)
+            if value:
+                return value
+            if time.monotonic() > end:
+                pytest.fail(f"after {timeout} s, still false in the kernel: {expression}")
+            page.wait_for_timeout(200)
+
     def execute(self, page, code, timeout=30_000) -> str:
         """Run ``code`` in the open notebook's kernel (not as a cell); return its stdout.
 
@@ -339,8 +390,15 @@ def _lab_config(tmp: Path) -> None:
     )
 
 
+@pytest.fixture
+def lab(lab_server):
+    """The JupyterLab server; each test's kernels are shut down after it."""
+    yield lab_server
+    lab_server.shutdown_kernels()
+
+
 @pytest.fixture(scope="session")
-def lab(tmp_path_factory):
+def lab_server(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("jupyterlab")
     env = _lab_env(tmp)
     _lab_config(tmp)
@@ -432,5 +490,9 @@ def tools():
     from types import SimpleNamespace
 
     return SimpleNamespace(
-        changed=changed, not_background=not_background, wait_for_webgl=wait_for_webgl
+        changed=changed,
+        not_background=not_background,
+        wait_for_webgl=wait_for_webgl,
+        drag=drag,
+        new_page=new_page,
     )
