@@ -31,6 +31,13 @@ class JobRunner:
     the thread at the end. Afterwards ``report`` is the job's ``JobReport``
     (None if it never ran), ``error`` a message if it failed, ``plan`` the plan.
 
+    >>> from tmlib import Teachmover
+    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--", pose="Cal Pt--") as arm:
+    ...     runner = JobRunner(arm, [[(5, -1), (5, 1)]]).start()   # a 2 in line
+    ...     runner.wait()
+    >>> print(runner.summary())
+    done: 7 moves sent, 4.2 s of arm time; the ink is within 0.0098 in of the picture,
+    100% of it drawn
     >>> runner = JobRunner(None, [[(5, 0), (14, 0)]])   # off the arm's reach
     >>> runner.start().wait(timeout=30)
     >>> runner.state, runner.error.split(":")[0]

@@ -109,7 +109,17 @@ _jobs_lock = threading.Lock()
 
 
 def register_job(arm, job) -> None:
-    """Note that ``job`` (with ``stop()`` and ``running``) drives ``arm``; None forgets it."""
+    """Note that ``job`` (with ``stop()`` and ``running``) drives ``arm``; None forgets it.
+
+    ``JobRunner`` does this itself; any object with ``running`` and ``stop()`` will do.
+
+    >>> from types import SimpleNamespace
+    >>> arm, job = object(), SimpleNamespace(running=True, stop=lambda: None)
+    >>> register_job(arm, job); running_job(arm) is job
+    True
+    >>> register_job(arm, None); running_job(arm) is None
+    True
+    """
     with _jobs_lock:
         if job is None:
             _jobs.pop(id(arm), None)
@@ -225,7 +235,13 @@ class PendantModel:
 
     def jog(self, key: str, direction: int) -> str:
         """Press joint key ``key`` ("+" for ``direction`` 1, "-" for -1): ``arm.prel``
-        by ``jog_steps``, range-checked by the client before anything is sent."""
+        by ``jog_steps``, range-checked by the client before anything is sent.
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     PendantModel(arm).jog("E", -1), arm.registers
+        ('E-: moved [0, 0, 58, 0, 0, 58] half-steps', (0, 0, 58, 0, 0, 58))
+        """
         steps = jog_steps(key, direction, degrees=self.degrees, inches=self.inches)
         name = f"{key}{'+' if direction > 0 else '-'}"
 
@@ -237,7 +253,13 @@ class PendantModel:
 
     @property
     def speed(self) -> int:
-        """The arm's speed SP (what SPEED changes)."""
+        """The arm's speed SP (what SPEED changes).
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0", speed=190) as arm:
+        ...     PendantModel(arm).speed
+        190
+        """
         return self.arm.speed
 
     def speed_key(self) -> str:
@@ -253,7 +275,13 @@ class PendantModel:
         return self.set_speed(sps[later[0] if later else 0])
 
     def set_speed(self, sp: int) -> str:
-        """Set the speed to SP ``sp`` (0-245, larger is faster)."""
+        """Set the speed to SP ``sp`` (0-245, larger is faster).
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     PendantModel(arm).set_speed(100), arm.speed
+        ('SPEED: SP 100', 100)
+        """
         self._free_armed = False
         self.arm.speed = sp  # the client checks it
         names = {v: n for n, v in SPEEDS}
@@ -261,7 +289,13 @@ class PendantModel:
         return self._say(f"SPEED: {label}")
 
     def grip(self) -> str:
-        """GRIP: close on what is in the hand, measure it, squeeze it (``arm.grip``)."""
+        """GRIP: close on what is in the hand, measure it, squeeze it (``arm.grip``).
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0&pen=0") as arm:
+        ...     PendantModel(arm).grip()            # nothing in the hand: it shuts
+        'GRIP: holding 0.000 in'
+        """
         return self._act("GRIP", lambda: f"GRIP: holding {self.arm.grip():.3f} in")
 
     def free(self, at: str = "Cal Pt", *, confirm: bool = False) -> str:
@@ -278,6 +312,13 @@ class PendantModel:
         simulator's firmware zeroes its registers and notes the motors are off,
         but its arm does not fall (it models no gravity): here FREE also stands
         the simulated arm at ``at``, as the student's hands would.
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     PendantModel(arm).free("Cal Pt")
+        ...     arm.cart_disp()[:3].round(2) + 0
+        'FREE: motors off; the simulated arm is set by hand at Cal Pt'
+        array([5., 0., 0.])
         """
         named_pose_steps(at)  # checks the name
         busy = self._busy()
@@ -309,6 +350,11 @@ class PendantModel:
         On the simulator this presses its STOP key (the move ends at once with
         reply 2); a program cannot press a real arm's, so there the job stops
         after the move in progress and the message says so.
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     PendantModel(arm).stop()
+        'STOP: nothing was moving'
         """
         self._free_armed = False
         text = stop_arm(self.arm)
@@ -318,7 +364,13 @@ class PendantModel:
     # --- the readout ----------------------------------------------------------------
 
     def readout(self) -> dict[str, float]:
-        """``arm.cart_disp()`` by name: x, y, z (in), pitch, roll (deg), grip (in)."""
+        """``arm.cart_disp()`` by name: x, y, z (in), pitch, roll (deg), grip (in).
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        ...     {k: round(v, 2) + 0.0 for k, v in PendantModel(arm).readout().items()}
+        {'x': 5.0, 'y': 0.0, 'z': 0.0, 'pitch': -90.0, 'roll': 0.0, 'grip': 0.0}
+        """
         values = self.arm.cart_disp()
         return {name: float(v) + 0.0 for name, v in zip(_arm.POSE_FIELDS, values, strict=True)}
 

@@ -90,7 +90,11 @@ class SketchModel:
 
     @property
     def strokes(self) -> list[list[tuple[float, float]]]:
-        """The finished strokes, in pad pixels (a copy: change them with the methods)."""
+        """The finished strokes, in pad pixels (a copy: change them with the methods).
+
+        >>> SketchModel().strokes
+        []
+        """
         return [list(s) for s in self._strokes]
 
     def _clamp(self, x, y):
@@ -100,14 +104,26 @@ class SketchModel:
     # --- the pointer -----------------------------------------------------------------
 
     def pointer_down(self, x, y) -> None:
-        """Start a stroke at (x, y) pixels (a stroke left unfinished is finished first)."""
+        """Start a stroke at (x, y) pixels (a stroke left unfinished is finished first).
+
+        >>> pad = SketchModel()
+        >>> pad.pointer_down(-5, 30); pad.current        # off the pad: onto its edge
+        [(0.0, 30.0)]
+        """
         if self.current is not None:
             self.pointer_up()
         self.current = [self._clamp(x, y)]
 
     def pointer_move(self, x, y) -> bool:
         """Add (x, y) to the stroke being drawn; False if it was dropped (too close, or
-        no stroke started: the pointer is only hovering)."""
+        no stroke started: the pointer is only hovering).
+
+        >>> pad = SketchModel(min_distance=2)
+        >>> pad.pointer_move(5, 5), pad.pointer_down(0, 0), pad.pointer_move(1, 1)
+        (False, None, False)
+        >>> pad.pointer_move(2, 0), pad.current
+        (True, [(0.0, 0.0), (2.0, 0.0)])
+        """
         p = self._clamp(x, y)  # a bad point is an error even while hovering
         if self.current is None:
             return False
@@ -137,14 +153,25 @@ class SketchModel:
         return list(stroke)
 
     def undo(self):
-        """Take back the stroke being drawn, else the last finished one; returns it (or None)."""
+        """Take back the stroke being drawn, else the last finished one; returns it (or None).
+
+        >>> pad = SketchModel()
+        >>> pad.load_strokes([[(1, 1)], [(2, 2)]])
+        >>> pad.undo(), pad.strokes
+        ([(2.0, 2.0)], [[(1.0, 1.0)]])
+        """
         if self.current is not None:
             stroke, self.current = self.current, None
             return stroke
         return self._strokes.pop() if self._strokes else None
 
     def clear(self) -> None:
-        """Forget every stroke: a blank pad."""
+        """Forget every stroke: a blank pad.
+
+        >>> pad = SketchModel()
+        >>> pad.load_strokes([[(1, 1)]]); pad.clear(); pad.strokes
+        []
+        """
         self._strokes.clear()
         self.current = None
 

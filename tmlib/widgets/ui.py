@@ -7,6 +7,7 @@ their functions, and whatever goes wrong is shown in the widget's message line
 notebook can drive them from code as well as by hand::
 
     pad.handle_event({"type": "down", "x": 100, "y": 200})   # what the canvas sends
+    pad.draw_stroke([(100, 200), (180, 240)])                # a whole stroke's events
     pad.load_shape("house"); pad.draw_it(wait=True)
     pendant.press("B+"); pendant.model.readout()
 
@@ -179,6 +180,25 @@ class SketchPad(w.VBox, _Messages):
         elif stroke is not None:
             self._safely(self._new_stroke, stroke)
 
+    def draw_stroke(self, points) -> None:
+        """Draw a stroke through ``points`` (pad pixels) as the mouse would: the same
+        pointer events the canvas sends, so a notebook can stand in for the mouse.
+
+        >>> from tmlib.viz import ArmView
+        >>> pad = SketchPad(view=ArmView())
+        >>> pad.draw_stroke([(100, 100), (101, 100), (150, 100)])   # 1 px: thinned out
+        >>> pad.model.strokes
+        [[(100.0, 100.0), (150.0, 100.0)]]
+        """
+        points = [tuple(p) for p in points]
+        if not points:
+            raise ValueError("a stroke needs at least one point")
+        (x, y), rest = points[0], points[1:]
+        self.handle_event({"type": "down", "x": x, "y": y})
+        for x, y in rest:
+            self.handle_event({"type": "move", "x": x, "y": y})
+        self.handle_event({"type": "up"})
+
     def _new_stroke(self, stroke):
         self._sync()
         inches = self.model.to_sheet(stroke)
@@ -217,12 +237,24 @@ class SketchPad(w.VBox, _Messages):
             self.view.add_ink(np.array(rows[:-1]))
 
     def undo(self) -> None:
-        """Take back the last stroke."""
+        """Take back the last stroke.
+
+        >>> from tmlib.viz import ArmView
+        >>> pad = SketchPad(view=ArmView(), follow=False)
+        >>> pad.draw_stroke([(10, 10), (50, 10)]); pad.undo(); pad.last_message
+        'undone: 0 strokes left'
+        """
         self.handle_event({"type": "undo"})
         self.say(f"undone: {len(self.model.strokes)} strokes left")
 
     def clear(self) -> None:
-        """A blank sheet (the pad and the view's ink)."""
+        """A blank sheet (the pad and the view's ink).
+
+        >>> from tmlib.viz import ArmView
+        >>> pad = SketchPad(view=ArmView())
+        >>> pad.load_shape("fish"); pad.clear(); pad.model.strokes
+        []
+        """
         self.handle_event({"type": "clear"})
         self.say("cleared")
 
@@ -237,7 +269,13 @@ class SketchPad(w.VBox, _Messages):
 
     def load_shape(self, name: str, size=None, center=None) -> None:
         """Load a picture of the menu (``tmlib.drawing.MENU``) onto the pad, placed by
-        ``place`` (default size and centre), and show it on the 3D view."""
+        ``place`` (default size and centre), and show it on the 3D view.
+
+        >>> from tmlib.viz import ArmView
+        >>> pad = SketchPad(view=ArmView())
+        >>> pad.load_shape("house"); pad.last_message, len(pad.model.strokes)
+        ('house: 3 strokes', 3)
+        """
         if name not in SHAPES:
             raise ValueError(f"no picture {name!r}: the menu is {', '.join(MENU)}")
         self.load_strokes(place(SHAPES[name], center, size, sheet=self.model.sheet), units="in")
@@ -251,7 +289,16 @@ class SketchPad(w.VBox, _Messages):
 
     def draw_it(self, wait: bool = False):
         """Plan the sketch and draw it on the arm in a background thread; returns the
-        ``JobRunner`` (or None if there is nothing to do). ``wait`` blocks until done."""
+        ``JobRunner`` (or None if there is nothing to do). ``wait`` blocks until done.
+
+        >>> from tmlib import Teachmover
+        >>> from tmlib.viz import ArmView
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--", pose="Cal Pt--") as arm:
+        ...     pad = SketchPad(arm, ArmView())
+        ...     pad.load_shape("square", size=2)
+        ...     pad.draw_it(wait=True).report.done, pad.progress.value
+        (16, 16)
+        """
         if self.arm is None:
             self.say("no arm to draw on: make the pad with SketchPad(arm=Teachmover(...))", True)
             return None
@@ -379,6 +426,15 @@ class TeachPendant(w.VBox, _Messages):
         """Press a key by its label: "B+", "B-", ... "G-", "SPEED", "GRIP", "FREE", "STOP".
 
         Returns the message shown; the readout is updated after every key.
+
+        >>> from tmlib.client import Teachmover
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     pendant = TeachPendant(arm)
+        ...     pendant.press("G+"), arm.registers
+        ...     print(pendant.press("Q+"))
+        ('G+: moved [0, 0, 0, 0, 0, 93] half-steps', (0, 0, 0, 0, 0, 93))
+        no key 'Q+': the keys are B-, B+, S-, S+, E-, E+, P-, P+, R-, R+, G-, G+, SPEED,
+        GRIP, FREE, STOP
         """
         model = self.model
         actions = {"SPEED": model.speed_key, "GRIP": model.grip, "STOP": model.stop}
@@ -400,6 +456,7 @@ class TeachPendant(w.VBox, _Messages):
         return self.last_message
 
     def _update(self):
+        """The readout after a key: ``arm.cart_disp()`` in the table."""
         self.readout.value = readout_table(self.model.readout(), self.model.speed)
 
 
