@@ -1,0 +1,8 @@
+"""``python -m tmlib``: the ``tmlib`` command (see ``tmlib.cli``)."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,339 @@
+"""The ``tmlib`` command (also ``python -m tmlib``): draw a picture with the Teachmover.
+
+::
+
+    tmlib draw house --port sim --html house.html     # the simulated arm; an animated 3D page
+    tmlib draw palm.txt --size 100 --units mm          # a points file (tmlib.drawing format)
+    tmlib draw heart --port /dev/ttyUSB0 --pose "Cal Pt"   # a real arm, reset at Cal Pt
+
+``draw`` places the picture on the calibration sheet, plans it
+(``tmlib.drawing.plan_drawing``), runs it as a ``DrawingJob`` and prints the
+time taken and, on the simulator, the worst distance of the ink from the
+picture. ``--port sim`` (the default) is the simulated arm at ``timescale=0``:
+it runs as fast as the computer goes, and the time printed is the arm's
+*modelled* time, what the real arm would take. Lost steps are on, as on the
+real arm: they appear above SP 240 (try ``--speed 245``, then ``--speed fuzzy``).
+
+``--html`` writes the job as one self-contained HTML page: the arm, the sheet
+and the animation of every move, inking as it goes (``tmlib.viz``); the same
+seed gives the same bytes.
+
+Exit status: 0 when the picture was drawn, 1 with a one-line message when it
+could not be (an unknown picture, an unreadable points file, a placement off
+the sheet or out of reach, a port that cannot be opened, the arm's errors), 2
+for a usage error, 130 after Ctrl-C.
+
+>>> _parser().parse_args(["draw", "house"]).pose
+'Cal Pt--'
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import urllib.parse
+from pathlib import Path
+
+from . import arm as _arm
+
+SIM_PORT = "sim"  #: the ``--port`` that means the simulated arm
+HTML_FPS = 30  #: frames a second of the HTML animation
+HTML_BETWEEN = 4  #: frames between two moves' registers: joint moves drawn as curves
+_POSES = {"home": "Home", "calpt": "Cal Pt", "calpt--": "Cal Pt--"}
+_SHEETS = ("letter", "a4", "none")
+
+
+class UserError(Exception):
+    """Something the user can fix: printed as one line, exit status 1."""
+
+
+def _pose(text):
+    key = "".join(text.lower().replace("_", " ").split())  # "Cal Pt--" -> "calpt--"
+    minus = "--" if key.endswith("--") else ""
+    key = key.removesuffix(minus).replace("-", "") + minus  # "cal-pt" too
+    try:
+        return _POSES[key]
+    except KeyError:
+        raise argparse.ArgumentTypeError(
+            f"unknown pose {text!r}: choose Home, 'Cal Pt' or 'Cal Pt--' (Figure 6-16)"
+        ) from None
+
+
+def _speed(text):
+    if text.lower() in ("fuzzy", "mamdani"):
+        return "fuzzy"
+    try:
+        sp = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"speed must be a whole SP 0..{_arm.MAX_SPEED} or 'fuzzy', got {text!r}"
+        ) from None
+    if not 0 <= sp <= _arm.MAX_SPEED:
+        raise argparse.ArgumentTypeError(f"speed must be 0..{_arm.MAX_SPEED}, got {sp}")
+    return sp
+
+
+def _positive(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    from .client import DEFAULT_SPEED
+    from .drawing import DEFAULT_TOLERANCE, MENU
+
+    p = argparse.ArgumentParser(
+        prog="tmlib", description="Draw with the Microbot Teachmover, simulated or real."
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    d = sub.add_parser(
+        "draw",
+        help="draw a picture: a shape of the menu or a points file",
+        description="Place a picture on the calibration sheet, plan it and draw it; print the "
+        "time taken and (on the simulator) the worst ink deviation.",
+    )
+    d.add_argument(
+        "picture",
+        metavar="SHAPE_OR_FILE",
+        help=f"one of {', '.join(MENU)}, or a "
+        "points file (one 'x, y' a line; a blank line lifts the pen)",
+    )
+    d.add_argument(
+        "--port",
+        default=SIM_PORT,
+        help="'sim' (the default: the simulated arm), "
+        "a serial device such as /dev/ttyUSB0 or COM3, or a pyserial URL",
+    )
+    d.add_argument("--html", metavar="PATH", help="write the animated 3D view to this HTML file")
+    d.add_argument("--size", type=_positive, help="the picture's larger side (default 4 in)")
+    d.add_argument(
+        "--center",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help="where its centre goes, in the arm's frame (default 7.5 0 in)",
+    )
+    d.add_argument(
+        "--units",
+        choices=("in", "mm"),
+        default="in",
+        help="units of --size, --center and --tolerance (default in)",
+    )
+    d.add_argument(
+        "--rotation",
+        type=float,
+        default=0.0,
+        help="degrees counterclockwise, seen from above (default 0)",
+    )
+    d.add_argument(
+        "--tolerance",
+        type=_positive,
+        help=f"how far the pen may stray from the lines (default {DEFAULT_TOLERANCE} in)",
+    )
+    d.add_argument(
+        "--sheet",
+        choices=_SHEETS,
+        default="letter",
+        help="the sheet the picture must land on (default letter; none: anywhere)",
+    )
+    d.add_argument(
+        "--speed",
+        type=_speed,
+        default=DEFAULT_SPEED,
+        help=f"SP 0..{_arm.MAX_SPEED} (default {DEFAULT_SPEED}), or 'fuzzy': the "
+        "Mamdani controller of Chapter 7 sets it stroke by stroke (simulator only)",
+    )
+    d.add_argument(
+        "--pose",
+        type=_pose,
+        default="Cal Pt--",
+        help="where the arm was when it was reset: Home, 'Cal Pt' or 'Cal Pt--' "
+        "(default; Figure 6-16)",
+    )
+    d.add_argument(
+        "--approach",
+        action="store_true",
+        help="find the paper with the touch-sensor pen before each stroke",
+    )
+    d.add_argument("--seed", type=int, default=0, help="the simulator's random seed (default 0)")
+    return p
+
+
+def _picture(text):
+    """(name, strokes) of a shape name or a points file."""
+    from .drawing import MENU, SHAPES, read_points
+
+    name = " ".join(text.lower().replace("-", " ").replace("_", " ").split())
+    if name in SHAPES:
+        return name, SHAPES[name]
+    path = Path(text)
+    if not path.exists():
+        raise UserError(
+            f"unknown picture {text!r}: not a shape ({', '.join(MENU)}) nor a points file"
+        )
+    try:
+        return path.stem, read_points(path)
+    except (OSError, UnicodeDecodeError) as e:
+        raise UserError(f"cannot read the points file {text}: {e}") from None
+    except ValueError as e:
+        raise UserError(f"the points file {text}: {e}") from None
+
+
+def _open_arm(port, pose, seed):
+    from .client import Teachmover
+
+    if port == SIM_PORT:
+        query = urllib.parse.urlencode({"timescale": 0, "seed": seed, "pose": pose})
+        port = f"teachmover://sim?{query}"
+    return Teachmover(port, pose=pose)
+
+
+def _draw(args) -> int:
+    from .client import TeachmoverError
+    from .drawing import (
+        A4,
+        LETTER,
+        DrawingJob,
+        bounding_box,
+        place,
+        plan_drawing,
+        text_progress,
+        to_inches,
+    )
+    from .kinematics import Unreachable
+
+    name, strokes = _picture(args.picture)
+    sheet = {"letter": LETTER, "a4": A4, "none": None}[args.sheet]
+    try:
+        placed = place(
+            strokes,
+            center=args.center,
+            size=args.size,
+            units=args.units,
+            rotation=args.rotation,
+            sheet=sheet,
+        )
+        options = {"start": args.pose}
+        if args.tolerance is not None:
+            options["tolerance"] = float(to_inches(args.tolerance, args.units))
+        plan = plan_drawing(placed, **options)
+    except (ValueError, Unreachable) as e:
+        raise UserError(f"cannot draw {name} there: {e}") from None
+    counts = ", ".join(f"{n} {k}" for k, n in plan.counts().items())
+    per_inch = 1 / float(to_inches(1, args.units))
+    x0, y0, x1, y1 = (v * per_inch for v in bounding_box(plan.strokes))
+    n, u = len(plan.strokes), args.units
+    print(
+        f"picture: {name}, {n} stroke{'s' * (n != 1)}, {x1 - x0:.3g} x {y1 - y0:.3g} {u} "
+        f"(x by y) centred at ({(x0 + x1) / 2:.3g}, {(y0 + y1) / 2:.3g}) {u}"
+    )
+    print(f"plan: {len(plan)} moves ({counts}), within {plan.deviation:.4f} in of the lines")
+    if args.html:  # before the job, so a bad path fails before the arm moves
+        try:
+            Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UserError(f"cannot write {args.html}: {e}") from None
+    try:
+        arm = _open_arm(args.port, args.pose, args.seed)
+    except TeachmoverError as e:
+        raise UserError(str(e)) from None
+    with arm:
+        on_sim = arm.simulator is not None
+        speed = args.speed
+        if speed == "fuzzy":
+            from .fuzzy import MamdaniSpeedController
+
+            speed = MamdaniSpeedController()
+        where = f"the simulated arm (seed {args.seed})" if on_sim else arm.port_name
+        how_fast = "set stroke by stroke by the fuzzy controller" if speed != args.speed else ""
+        print(f"arm: {where}, reset at {args.pose}, speed {how_fast or args.speed}")
+        path = []  # the registers after every move, for the animation
+        bar = text_progress(sys.stderr) if sys.stderr.isatty() else None
+
+        def progress(done, total):
+            path.append(arm.steps)
+            if bar is not None:
+                bar(done, total)
+
+        try:
+            job = DrawingJob(arm, plan, speed=speed, use_approach=args.approach, progress=progress)
+        except (ValueError, Unreachable) as e:
+            raise UserError(str(e)) from None
+        try:
+            report = job.run()
+        except KeyboardInterrupt:
+            print(f"\ninterrupted after {job.done} of {job.total} moves", file=sys.stderr)
+            return 130
+        except (ValueError, Unreachable, TeachmoverError) as e:
+            raise UserError(str(e)) from None
+    _print_report(report, on_sim, args.units)
+    if args.html:
+        _write_html(args.html, path, name)
+        print(f"HTML written: {args.html}")
+    return 1 if report.stopped else 0
+
+
+def _print_report(report, on_sim, units):
+    from .drawing import MM_PER_INCH
+
+    def length(inches):
+        return f"{inches * MM_PER_INCH:.3f} mm" if units == "mm" else f"{inches:.4f} in"
+
+    how = "modelled arm time: the simulator ran as fast as it could" if on_sim else "wall clock"
+    state = "stopped after" if report.stopped else "drew"
+    print(
+        f"{state} {report.done} of {report.total} moves; time taken: {report.seconds:.1f} s ({how})"
+    )
+    if not on_sim:
+        print("worst ink deviation: not measured (a real arm; look at the paper)")
+    elif math.isnan(report.ink_deviation):
+        print("worst ink deviation: no ink on the paper (lost steps? try a lower --speed)")
+    else:
+        verdict = "within" if report.ink_deviation <= report.within else "over"
+        print(
+            f"worst ink deviation: {length(report.ink_deviation)}, {verdict} the bound "
+            f"{length(report.within)} (tolerance + resolution); "
+            f"{report.ink_coverage:.0%} of the picture drawn"
+        )
+    if len(set(report.speeds)) > 1:
+        print(f"speed of each stroke: {', '.join(map(str, report.speeds))}")
+    if on_sim and report.lost_steps.any():
+        print(f"lost steps (true - registers): {report.lost_steps.tolist()}")
+
+
+def _write_html(target, path, name):
+    import numpy as np
+
+    from .viz import ArmView, RecordingWindow
+
+    view = ArmView(RecordingWindow())
+    steps = np.array(path, dtype=float)
+    view.show_steps(steps[0])
+    view.animate_steps(steps, fps=HTML_FPS, between=HTML_BETWEEN)
+    try:
+        view.window.to_html(target, title=f"Teachmover: {name}")
+    except OSError as e:
+        raise UserError(f"cannot write {target}: {e}") from None
+
+
+def main(argv=None) -> int:
+    """Run the ``tmlib`` command; returns the exit status (see the module docstring).
+
+    >>> main(["draw", "house", "--speed", "300"])
+    Traceback (most recent call last):
+    ...
+    SystemExit: 2
+    """
+    args = _parser().parse_args(argv)
+    try:
+        return _draw(args)
+    except UserError as e:
+        message = " ".join(str(e).split())  # one line, whatever the library wrapped
+        print(f"tmlib {args.command}: error: {message}", file=sys.stderr)
+        return 1
