@@ -120,6 +120,18 @@ def test_from_cal_pt_the_pen_lifts_straight_off_the_paper(plans):
     assert job.total == len(plan) + 1  # the lift, and a travel instead of the planned one
 
 
+def test_a_plan_from_cal_pt_still_lifts_the_pen_first():
+    plan = plan_drawing(place(SHAPES["square"], size=2), start="Cal Pt")
+    with sim_arm("Cal Pt") as tm:
+        assert tm.steps.tolist() == list(plan.start)
+        job = DrawingJob(tm, plan)
+        assert job.total == len(plan) + 1 and job.moves[0].start and job.moves[1].start
+        report = job.run()
+        mark = tm.simulator.ink[0]
+    assert np.abs(mark - (5, 0)).max() < 0.01
+    assert report.ink_deviation <= BOUND
+
+
 def test_from_home_one_checked_travel(plans):
     plan = plans["house"]
     with sim_arm("Home") as tm:
@@ -224,6 +236,20 @@ def test_stop_from_the_progress_callback_stops_before_the_next_move(plans):
     assert calls == [(k, n) for k in range(6)] + [(k, n) for k in range(5, n + 1)]
     assert not report.stopped and report.moves_sent == n
     assert report.ink_deviation <= BOUND and report.ink_coverage > 0.99
+
+
+def test_stop_after_an_approach_resumes_with_the_pen_pressed_on_the_paper(plans):
+    plan = plans["house"]
+    with sim_arm() as tm:
+        job = DrawingJob(tm, plan, use_approach=True)
+        first = [m.kind for m in job.moves].index("approach")
+        job.progress = lambda done, total: done == first + 1 and job.stop()
+        report = job.run()
+        assert report.stopped and job.next_move == first + 1
+        assert tm.cart_disp()[2] < 0  # approach leaves the pen's spring pressed a little
+        job.progress = None
+        report = job.resume()
+    assert not report.stopped and report.ink_deviation <= BOUND
 
 
 def test_a_finished_job_sends_nothing_more(plans):

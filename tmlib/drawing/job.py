@@ -13,9 +13,10 @@ Where the arm starts. The job starts from the registers the arm has
 it was reset at, Figure 6-16), not from where the planner assumed
 (``plan.start``):
 
-* if the pen is lower than the plan's clearance (at Cal Pt it rests on the
-  paper), it is first lifted straight up to that height, so it leaves no
-  streak as it travels;
+* if the pen is lower than half the plan's clearance (at Cal Pt it rests on
+  the paper), it is first lifted straight up to the clearance, so it leaves
+  no streak as it travels (even when the plan starts there: the planner's
+  move from its start pose is a single joint move);
 * if the arm is not at ``plan.start``, its first move goes straight to the
   plan's first target at clearance height, as a planned travel does, with the
   planner's check that the hand stays clear of the table and the base all the
@@ -225,7 +226,9 @@ class JobReport:
     ``within`` (the plan's tolerance plus ``arm.RESOLUTION``), ``ink_gap`` the
     worst distance from the strokes to the ink (a line not drawn; inf with no
     ink), ``lost_steps`` the true motor positions minus the registers
-    (half-steps); all four are None on a real arm. ``speeds`` is the speed of each stroke in turn.
+    (half-steps); all four are None on a real arm. ``speeds`` is the speed of
+    each stroke in turn (a stroke with its travel, lowering and lift; the park
+    counts as one; a stroke resumed after a STOP counts again).
     """
 
     moves_sent: int
@@ -344,9 +347,10 @@ class DrawingJob:
         self._halt = threading.Event()
         self._moves_sent, self._seconds, self._speeds = 0, 0.0, []
         sim = arm.simulator
-        self._ink_before = len(sim.ink) if sim is not None else 0  # strokes not ours
         self._ink_from = None  # the first ink stroke of the picture (after the start moves)
-        self._shown = (self._ink_before, 0)  # ink the viewer has: (stroke, points in it)
+        ink = sim.ink if sim is not None else []
+        # ink the viewer has: (the last stroke, its points so far)
+        self._shown = (len(ink) - 1, len(ink[-1])) if ink else (0, 0)
         self._from = None  # the registers the moves were made for
         self.moves = self._moves(arm.steps)
 
@@ -366,28 +370,31 @@ class DrawingJob:
         planned = list(plan.moves)
         first = planned[0]
         out = []
+        pose = cart_disp(here, plan.roll_frame)
+        if pose[2] < plan.clearance / 2:  # the pen on or near the paper: straight up first
+            pose[2] = plan.clearance
+            up = tuple(int(v) for v in nearest_registers(pose, plan.roll_frame))
+            self._check_path(here, up, "lifting the pen off the start pose")
+            out.append(JobMove("travel", up, first.stroke, start=True))
+            here = np.asarray(up)
         if not np.array_equal(here, plan.start):
-            pose = cart_disp(here, plan.roll_frame)
-            if pose[2] < plan.clearance:  # the pen near or on the paper: straight up first
-                pose[2] = plan.clearance
-                up = tuple(int(v) for v in nearest_registers(pose, plan.roll_frame))
-                self._check_path(here, up, "lifting the pen off the start pose")
-                out.append(JobMove("travel", up, first.stroke, start=True))
-                here = np.asarray(up)
             direct = first.registers if first.kind == "travel" else plan.start
             problem = self._path_problem(here, direct)
+            # the planner checked the way on from its start, if the pen is up there
+            high = cart_disp(plan.start)[2] >= plan.clearance / 2
+            via = None if problem is None or not high else self._path_problem(here, plan.start)
             if problem is None:
                 out.append(JobMove("travel", tuple(direct), first.stroke, start=True))
                 if first.kind == "travel":
                     planned = planned[1:]
-            else:  # the planner checked the way on from its start: go there first
-                via = self._path_problem(here, plan.start)
-                if via is not None:
-                    raise Unreachable(
-                        f"the move from the arm's pose to the plan's first target: {problem}; "
-                        f"and to the plan's start: {via}; move the arm to Cal Pt-- first"
-                    )
+            elif high and via is None:
                 out.append(JobMove("travel", plan.start, first.stroke, start=True))
+            else:
+                also = f"; and to the plan's start: {via}" if via else ""
+                raise Unreachable(
+                    f"the move from the arm's pose to the plan's first target: {problem}{also}; "
+                    "move the arm to Cal Pt-- first"
+                )
         if planned and planned[0] is first and first.kind == "travel":
             out.append(JobMove("travel", first.registers, first.stroke, start=True))
             planned = planned[1:]
@@ -407,16 +414,19 @@ class DrawingJob:
         above = tuple(int(v) for v in nearest_registers(pose, plan.roll_frame))
         return [JobMove("lower", above, stroke), JobMove("approach", None, stroke)]
 
-    def _path_problem(self, a, b):
-        """Why a move not in the plan, from a to b, is unsafe (table, base, ranges), or None."""
+    def _path_problem(self, a, b, pressed=0.0):
+        """Why a move not in the plan, from a to b, is unsafe (table, base, ranges), or None.
+
+        ``pressed``: inches the pen is pressed below the paper at a (after ``approach``),
+        which the move may keep."""
         try:
             check_steps(np.asarray(b, dtype=np.int64))
         except Unreachable as e:
             return str(e)
-        return _joint_move_problem(np.asarray(a), np.asarray(b), self.within)
+        return _joint_move_problem(np.asarray(a), np.asarray(b), self.within + pressed)
 
-    def _check_path(self, a, b, what):
-        problem = self._path_problem(a, b)
+    def _check_path(self, a, b, what, pressed=0.0):
+        problem = self._path_problem(a, b, pressed)
         if problem:
             raise Unreachable(f"{what}: {problem}")
 
@@ -483,9 +493,10 @@ class DrawingJob:
 
     def _check_resume(self):
         """The first move after a STOP starts from wherever the arm is: check its path."""
-        m = self.moves[self.next_move]
+        m, here = self.moves[self.next_move], self.arm.steps
         if m.registers is not None:
-            self._check_path(self.arm.steps, m.registers, f"resuming move {self.next_move}")
+            pressed = max(0.0, -float(cart_disp(here)[2]))  # after approach the pen presses
+            self._check_path(here, m.registers, f"resuming move {self.next_move}", pressed)
 
     def _speed_now(self):
         return self.arm.speed if self._speed is None else self._speed
