@@ -168,6 +168,11 @@ def test_a_saved_sketch_stands_in_for_the_mouse():
     assert again.strokes == pad.strokes
     with pytest.raises(ValueError, match="units"):
         again.load_strokes(pad.strokes, units="cm")
+    with pytest.raises(ValueError, match=r"stroke 1, point 0 at \(600, 10\) px is off the pad"):
+        again.load_strokes([[(1, 1)], [(600, 10)]])
+    with pytest.raises(ValueError, match=r"point 1 at \(1, 0\) in is off the pad's sheet"):
+        again.load_strokes([[(5, 0), (1, 0)]], units="in")
+    assert again.strokes == pad.strokes  # a refused load changes nothing
 
 
 # --- the arm follows a stroke ------------------------------------------------------------
@@ -243,6 +248,17 @@ def test_undo_and_clear_redraw_the_view_ink_and_the_canvas():
     pad.clear_button.click()
     assert pad.model.strokes == [] and pad.canvas.strokes == []
     assert not [p for p in pad.view.scene.paths() if "/ink/" in p]
+    pad.undo_button.click()
+    assert pad.last_message == "nothing to undo"
+
+
+def test_after_clear_the_same_picture_loads_again():
+    pad = SketchPad(view=ArmView())
+    pad.menu.value = "heart"
+    pad.clear()
+    assert pad.menu.value == "(pick a picture)" and pad.model.strokes == []
+    pad.menu.value = "heart"
+    assert len(pad.model.strokes) == len(SHAPES["heart"])
 
 
 # --- the picture menu ----------------------------------------------------------------------
@@ -463,6 +479,10 @@ def test_stop_during_a_drawing_job_in_its_thread_stops_it():
         while pad.progress.value < 3 and time.monotonic() < deadline:
             time.sleep(0.01)
         assert pad.progress.value >= 3, pad.last_message
+        # A stroke drawn meanwhile is kept, and the view is left to the job.
+        frames = pad.last_frames
+        pad.draw_stroke([(20, 20), (60, 20)])
+        assert pad.last_frames is frames and len(pad.model.strokes) == 4
         # While it draws, the pendant may not move the arm under it.
         assert "a drawing job is running" in pendant.press("B+")
         assert pendant.press("STOP") == "STOP: stopped"  # presses the simulator's STOP key

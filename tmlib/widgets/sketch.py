@@ -180,19 +180,38 @@ class SketchModel:
         inches in the arm's frame on the sheet (``units="in"``, as ``place`` gives).
 
         A saved sketch stands in for the mouse this way (``points_text`` writes one).
+        Unlike the pointer's, a point off the pad is an error: it names the point.
 
         >>> pad = SketchModel()
         >>> pad.load_strokes([[(5, 0), (6, 0)]], units="in")
         >>> pad.strokes
         [[(275.0, 275.0), (275.0, 225.0)]]
+        >>> pad.load_strokes([[(5, 0), (12, 0)]], units="in")
+        Traceback (most recent call last):
+        ...
+        ValueError: stroke 0, point 1 at (12, 0) in is off the pad's sheet (US letter,
+        landscape: x 2 to 10.5, y -5.5 to 5.5 in)
         """
         if units not in ("px", "in"):
             raise ValueError(f"units are 'px' (pad pixels) or 'in' (sheet inches), got {units!r}")
-        checked = as_strokes(strokes)
-        if units == "in":
-            checked = [self.to_pixels(s) for s in checked]
+        given = as_strokes(strokes)
+        pixels = [self.to_pixels(s) for s in given] if units == "in" else given
+        for k, (g, p) in enumerate(zip(given, pixels, strict=True)):
+            off = (p < -1e-6).any(axis=1) | (p > (self.width + 1e-6, self.height + 1e-6)).any(
+                axis=1
+            )
+            if off.any():
+                j = int(np.flatnonzero(off)[0])
+                (x0, y0), (x1, y1) = self.sheet.corners()[1], self.sheet.corners()[3]
+                where = (
+                    f"in is off the pad's sheet ({self.sheet.name}: x {x0:g} to {x1:g}, "
+                    f"y {y0:g} to {y1:g} in)"
+                    if units == "in"
+                    else f"px is off the pad ({self.width} x {self.height} px)"
+                )
+                raise ValueError(f"stroke {k}, point {j} at ({g[j, 0]:.4g}, {g[j, 1]:.4g}) {where}")
         self.clear()
-        self._strokes = [[self._clamp(x, y) for x, y in s] for s in checked]
+        self._strokes = [[self._clamp(x, y) for x, y in s] for s in pixels]
 
     # --- pixels and inches ---------------------------------------------------------
 

@@ -119,7 +119,11 @@ class SketchPad(w.VBox, _Messages):
         if view is None:
             from ..viz import ArmView, NotebookWindow
 
-            view = ArmView(NotebookWindow(height=self.model.height))
+            view = ArmView(NotebookWindow(height=self.model.height), sheet=False)
+            sh = sheet
+            view.show_sheet(
+                center=(sh.x_near + sh.depth / 2, sh.y_center), size=(sh.depth, sh.width)
+            )
         self.view = view
         self.arm = arm
         self.follow, self.fps = bool(follow), fps
@@ -210,7 +214,7 @@ class SketchPad(w.VBox, _Messages):
         if not self.follow:
             self.say(text)
             return
-        if self.runner is not None and self.runner.running:
+        if self._drawing():
             self.say(f"{text} (the arm is drawing: the view follows the job)")
             return
         from ..kinematics import Unreachable
@@ -225,9 +229,15 @@ class SketchPad(w.VBox, _Messages):
     def _sync(self):
         self.canvas.strokes = [[list(p) for p in s] for s in self.model.strokes]
 
+    def _drawing(self) -> bool:
+        """Is a job of this pad drawing? Its thread then owns the view."""
+        return self.runner is not None and self.runner.running
+
     def _strokes_changed(self):
         """The strokes changed other than by a new one: the canvas and the view's ink."""
         self._sync()
+        if self._drawing():
+            return
         self.view.clear_ink()
         rows = []
         for s in self.model.strokes:
@@ -244,6 +254,9 @@ class SketchPad(w.VBox, _Messages):
         >>> pad.draw_stroke([(10, 10), (50, 10)]); pad.undo(); pad.last_message
         'undone: 0 strokes left'
         """
+        if not self.model.strokes and self.model.current is None:
+            self.say("nothing to undo")
+            return
         self.handle_event({"type": "undo"})
         self.say(f"undone: {len(self.model.strokes)} strokes left")
 
@@ -256,6 +269,7 @@ class SketchPad(w.VBox, _Messages):
         []
         """
         self.handle_event({"type": "clear"})
+        self.menu.value = _BLANK  # so picking the same picture again loads it
         self.say("cleared")
 
     def load_strokes(self, strokes, units: str = "px") -> None:
@@ -263,8 +277,9 @@ class SketchPad(w.VBox, _Messages):
         as a saved sketch; the view shows their ink and the pen above their start."""
         self.model.load_strokes(strokes, units=units)
         self._strokes_changed()
-        first = self.model.to_sheet(self.model.strokes[0][:1])[0]
-        self.view.show_cart([*first, FOLLOW_CLEARANCE, -90, 0, 0])
+        if not self._drawing():
+            first = self.model.to_sheet(self.model.strokes[0][:1])[0]
+            self.view.show_cart([*first, FOLLOW_CLEARANCE, -90, 0, 0])
         self.say(f"{len(self.model.strokes)} strokes loaded")
 
     def load_shape(self, name: str, size=None, center=None) -> None:
