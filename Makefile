@@ -24,7 +24,8 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 
 test: lint
-	$(BIN)/python -m pytest tmlib tests README.md
+	$(BIN)/python -m pytest tmlib tests README.md --ignore=tests/browser
+	$(BIN)/python -m pytest tests/browser
 	@if ls notebooks/*.ipynb >/dev/null 2>&1; then \
 	  $(BIN)/python -m pytest -o addopts="" --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
 	fi
