@@ -1,7 +1,13 @@
-"""The static HTML page of a scene (``RecordingWindow.to_html``) in Chromium:
-the viewer draws the arm and its ink, with no server and no network."""
+"""The static HTML page of a scene (``RecordingWindow.to_html``, and what the
+headless ``python -m tmlib draw ... --html`` writes) in Chromium: the viewer draws
+the arm and its ink, with no server and no network."""
 
 from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,18 +94,54 @@ def test_page_shows_the_arm_and_its_ink(page, shots, tools, tmp_path):
     check_arm_and_ink(views, tools, page)
 
 
+def ink_at(page, shots, tools, label, time):
+    """The animation stopped at ``time`` (seconds): the pixels its ink covers then."""
+    page.evaluate(SEEK, time)
+    page.wait_for_timeout(300)
+    canvas = page.locator("#meshcat-pane canvas")
+    scene = shots(canvas, f"{label}-at-{time:g}s")
+    page.evaluate(SET_VISIBLE, ["/teachmover/ink", False])
+    page.wait_for_timeout(300)
+    ink = tools.changed(scene, shots(canvas, f"{label}-at-{time:g}s-without-ink"))
+    page.evaluate(SET_VISIBLE, ["/teachmover/ink", True])
+    return scene, ink
+
+
 def test_an_animated_job_ends_with_its_ink(page, shots, tools, tmp_path):
     path = written_page(tmp_path, "stroke", stroke_job)
     views, duration = look(page, shots, tools, path, "stroke")
     assert duration == pytest.approx(1.0, abs=0.05)
     check_arm_and_ink(views, tools, page)
-    # At its start no ink has appeared yet: hiding it changes nothing.
-    page.evaluate(SEEK, 0)
-    page.wait_for_timeout(300)
-    canvas = page.locator("#meshcat-pane canvas")
-    start = shots(canvas, "stroke-start")
-    page.evaluate(SET_VISIBLE, ["/teachmover/ink", False])
-    page.wait_for_timeout(300)
-    ink = tools.changed(start, shots(canvas, "stroke-start-without-ink"))
+    start, ink = ink_at(page, shots, tools, "stroke", 0)
     assert ink.sum() < 10, f"{ink.sum()} pixels of ink before the pen drew any"
     assert tools.changed(start, views["scene"]).mean() > 0.002, "the arm did not go back"
+
+
+def test_the_draw_command_writes_a_page_with_the_arm_and_the_house(page, shots, tools, tmp_path):
+    root = Path(__file__).resolve().parents[2]
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])
+    )
+    path = tmp_path / "house.html"
+    run = subprocess.run(
+        [sys.executable, "-m", "tmlib", "draw", "house", "--port", "sim", "--html", str(path)],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    assert f"HTML written: {path}" in run.stdout
+    views, duration = look(page, shots, tools, path, "house")
+    assert duration > 2  # seconds of animation: 39 moves
+    check_arm_and_ink(views, tools, page)
+    # The house is 4 inches square on the sheet: its ink spans a good part of the view.
+    ys, xs = np.nonzero(tools.changed(views["scene"], views["no-ink"]))
+    width, height = np.ptp(xs), np.ptp(ys)
+    assert width > 60 and height > 30, (width, height)
+    # The ink appears as the pen gets there: none at the start, some half-way.
+    end = tools.changed(views["scene"], views["no-ink"]).sum()
+    assert ink_at(page, shots, tools, "house", 0)[1].sum() < 10
+    half = ink_at(page, shots, tools, "house", round(duration / 2, 1))[1].sum()
+    assert 0.2 * end < half < 0.9 * end, (half, end)
