@@ -217,16 +217,19 @@ class JobMove:
 class JobReport:
     """What a drawing job did, over all its ``run`` and ``resume`` calls so far.
 
-    ``moves_sent`` counts the moves started (an interrupted one is sent again
-    by ``resume``); ``stopped`` is True if the job ended on a STOP before its
-    last move; ``seconds`` the arm's time (the simulator's modelled time, on a
-    real arm the wall clock). On the simulator, ``ink_deviation`` is the worst
-    distance (inches) of the job's ink from the planned strokes (NaN with no
-    ink), ``ink_coverage`` the fraction of the strokes with ink within
-    ``within`` (the plan's tolerance plus ``arm.RESOLUTION``), ``ink_gap`` the
+    ``done`` of ``total`` moves are made; ``moves_sent`` counts the moves
+    started (an interrupted one is sent again by ``resume``); ``stopped`` is
+    True if the job ended on a STOP before its last move; ``seconds`` is the
+    arm's time (the simulator's modelled time, on a real arm the wall clock).
+
+    On the simulator, ``ink_deviation`` is the worst distance (inches) of the
+    job's ink (what the pen drew after the start moves: a mark where it rested
+    at Cal Pt is not the picture's) from the planned strokes (NaN with no
+    ink); ``ink_coverage`` the fraction of the strokes with ink within
+    ``within`` (the plan's tolerance plus ``arm.RESOLUTION``); ``ink_gap`` the
     worst distance from the strokes to the ink (a line not drawn; inf with no
-    ink), ``lost_steps`` the true motor positions minus the registers
-    (half-steps); all four are None on a real arm. ``speeds`` is the speed of
+    ink); ``lost_steps`` the true motor positions minus the registers
+    (half-steps). All four are None on a real arm. ``speeds`` is the speed of
     each stroke in turn (a stroke with its travel, lowering and lift; the park
     counts as one; a stroke resumed after a STOP counts again).
     """
@@ -283,7 +286,13 @@ class DrawingJob:
     posed at the registers, and on the simulator shown the new ink (its own
     trail is switched off meanwhile, so the ink is the simulator's, not a
     straight line between poses). ``progress(done, total)`` is called when
-    ``run``/``resume`` starts and after every move.
+    ``run``/``resume`` starts and after every move. ``microphone`` and
+    ``initial_speed`` go with a speed controller (the module docstring).
+
+    ``moves`` are the job's moves (``JobMove``: the plan's, with the start moves
+    and approaches), ``total`` how many, ``done`` how many are made,
+    ``next_move`` the index of the next (after a STOP, the interrupted one),
+    ``finished`` whether all are.
 
     >>> from tmlib import Teachmover
     >>> from tmlib.drawing import place, plan_drawing
