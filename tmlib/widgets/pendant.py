@@ -18,9 +18,10 @@ one does the same through ``prel``:
 * **G** turns the hand motor alone: the fingers open (+) or close (-).
 
 "+" is the way the thesis' angle grows: B+ swings the arm to its left (+y),
-S+ raises the upper arm, E+ raises the forearm, P+ tips the hand up, R+ rolls
-it counterclockwise seen from behind the hand, G+ opens the fingers. Each
-press moves ``degrees`` of the joint (or ``inches`` of opening for G).
+S+ raises the upper arm, E+ raises the forearm, P+ tips the hand up, R+ adds
+to the roll R, G+ opens the fingers. Each press moves ``degrees`` of the joint
+(or ``inches`` of opening for G). The readout shows what a key did in the
+thesis' terms: ``cart_disp`` of the registers.
 
 The function keys: **SPEED** steps through the speeds of ``SPEEDS`` (the
 Teach Control's 0-15 has no published mapping to SP, so three named steps
@@ -62,7 +63,7 @@ JOG_MEANING = {
     "S": "shoulder: + raises the upper arm (the forearm and hand keep their angles)",
     "E": "elbow: + raises the forearm (the hand motor follows: the grip holds)",
     "P": "pitch: + tips the hand up (both wrist motors the same way)",
-    "R": "roll: + rolls the hand counterclockwise (the wrist motors opposite ways)",
+    "R": "roll: + adds to the roll (the wrist motors opposite ways)",
     "G": "grip: + opens the fingers",
 }
 #: The SPEED key's steps: (name, SP). The slow, medium and fast of other clients.
