@@ -39,7 +39,9 @@ from . import arm as _arm
 
 SIM_PORT = "sim"  #: the ``--port`` that means the simulated arm
 HTML_FPS = 30  #: frames a second of the HTML animation
-HTML_BETWEEN = 4  #: frames between two moves' registers: joint moves drawn as curves
+#: Frames between two moves' registers (joint moves drawn as curves), at least and at most;
+#: within these the animation lasts about as long as the arm took.
+HTML_BETWEEN = (2, 12)
 _POSES = {"home": "Home", "calpt": "Cal Pt", "calpt--": "Cal Pt--"}
 _SHEETS = ("letter", "a4", "none")
 
@@ -274,7 +276,7 @@ def _draw(args) -> int:
             raise UserError(str(e)) from None
     _print_report(report, on_sim, args.units)
     if args.html:
-        _write_html(args.html, path, name)
+        _write_html(args.html, path, name, report.seconds)
         print(f"HTML written: {args.html}")
     return 1 if report.stopped else 0
 
@@ -307,7 +309,7 @@ def _print_report(report, on_sim, units):
         print(f"lost steps (true - registers): {report.lost_steps.tolist()}")
 
 
-def _write_html(target, path, name):
+def _write_html(target, path, name, seconds):
     import numpy as np
 
     from .viz import ArmView, RecordingWindow
@@ -315,7 +317,9 @@ def _write_html(target, path, name):
     view = ArmView(RecordingWindow())
     steps = np.array(path, dtype=float)
     view.show_steps(steps[0])
-    view.animate_steps(steps, fps=HTML_FPS, between=HTML_BETWEEN)
+    low, high = HTML_BETWEEN
+    between = round(seconds * HTML_FPS / max(1, len(steps) - 1)) - 1
+    view.animate_steps(steps, fps=HTML_FPS, between=min(max(between, low), high))
     try:
         view.window.to_html(target, title=f"Teachmover: {name}")
     except OSError as e:
