@@ -68,6 +68,18 @@ def test_a_points_file_in_millimetres_from_cal_pt(tmp_path):
     assert mm <= BOUND * 25.4
 
 
+def test_a_simulator_url_of_ones_own_stands_at_the_pose(tmp_path):
+    url = "teachmover://sim?timescale=0.01&seed=4"
+    run = tmlib("draw", "square", "--size", "1", "--port", url, "--pose", "home", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert f"arm: the simulated arm ({url}&pose=Home), reset at Home" in run.stdout
+    assert "(modelled arm time)" in run.stdout  # not "as fast as it could": 1/100 real time
+    deviation = float(
+        re.search(r"worst ink deviation: ([\d.]+) in, within the bound", run.stdout)[1]
+    )
+    assert deviation <= BOUND
+
+
 def test_fuzzy_speed_and_lost_steps_are_reported(tmp_path):
     run = tmlib("draw", "fish", "--speed", "fuzzy", "--seed", "1", cwd=tmp_path)
     assert run.returncode == 0, run.stderr

@@ -188,11 +188,14 @@ def _picture(text):
 
 
 def _open_arm(port, pose, seed):
-    from .client import Teachmover
+    from .client import SIM_URL, Teachmover
 
     if port == SIM_PORT:
-        query = urllib.parse.urlencode({"timescale": 0, "seed": seed, "pose": pose})
-        port = f"teachmover://sim?{query}"
+        port = f"{SIM_URL}?{urllib.parse.urlencode({'timescale': 0, 'seed': seed, 'pose': pose})}"
+    elif port.startswith(SIM_URL):  # a simulator URL of the user's: it stands at --pose too
+        query = urllib.parse.parse_qs(urllib.parse.urlsplit(port).query)
+        if "pose" not in query:
+            port += ("&" if "?" in port else "?") + urllib.parse.urlencode({"pose": pose})
     return Teachmover(port, pose=pose)
 
 
@@ -252,7 +255,9 @@ def _draw(args) -> int:
             from .fuzzy import MamdaniSpeedController
 
             speed = MamdaniSpeedController()
-        where = f"the simulated arm (seed {args.seed})" if on_sim else arm.port_name
+        where = arm.port_name
+        if on_sim:
+            where = f"the simulated arm ({f'seed {args.seed}' if args.port == SIM_PORT else where})"
         how_fast = "set stroke by stroke by the fuzzy controller" if speed != args.speed else ""
         print(f"arm: {where}, reset at {args.pose}, speed {how_fast or args.speed}")
         path = []  # the registers after every move, for the animation
@@ -274,20 +279,23 @@ def _draw(args) -> int:
             return 130
         except (ValueError, Unreachable, TeachmoverError) as e:
             raise UserError(str(e)) from None
-    _print_report(report, on_sim, args.units)
+    fast = on_sim and arm.simulator.timescale == 0
+    _print_report(report, on_sim, fast, args.units)
     if args.html:
         _write_html(args.html, path, name, report.seconds)
         print(f"HTML written: {args.html}")
     return 1 if report.stopped else 0
 
 
-def _print_report(report, on_sim, units):
+def _print_report(report, on_sim, fast, units):
     from .drawing import MM_PER_INCH
 
     def length(inches):
         return f"{inches * MM_PER_INCH:.3f} mm" if units == "mm" else f"{inches:.4f} in"
 
-    how = "modelled arm time: the simulator ran as fast as it could" if on_sim else "wall clock"
+    how = "modelled arm time" if on_sim else "wall clock"
+    if fast:
+        how += ": the simulator ran as fast as it could"
     state = "stopped after" if report.stopped else "drew"
     print(
         f"{state} {report.done} of {report.total} moves; time taken: {report.seconds:.1f} s ({how})"
