@@ -182,7 +182,7 @@ def test_a_hand_holding_the_pen_otherwise_is_refused(plans):
 
 def test_stop_in_the_middle_of_a_line_then_resume(plans):
     plan = plans["square"]  # long pen-down moves: a STOP lands in the middle of one
-    with sim_arm(timescale=0.25) as tm:
+    with sim_arm(timescale=0.4) as tm:
         sim = tm.simulator
         at_eight = threading.Event()
         job = DrawingJob(tm, plan, progress=lambda done, total: done == 8 and at_eight.set())
@@ -250,6 +250,15 @@ def test_stop_after_an_approach_resumes_with_the_pen_pressed_on_the_paper(plans)
         job.progress = None
         report = job.resume()
     assert not report.stopped and report.ink_deviation <= BOUND
+
+
+def test_stop_before_run_sends_nothing_until_resume(plans):
+    with sim_arm() as tm:
+        job = DrawingJob(tm, plans["square"])
+        job.stop()  # a STOP clicked before the thread got going
+        report = job.run()
+        assert report.stopped and report.moves_sent == 0 and tm.simulator.ink == []
+        assert job.resume().done == job.total
 
 
 def test_a_finished_job_sends_nothing_more(plans):

@@ -460,7 +460,8 @@ class DrawingJob:
         """Stop the job (thread-safe): ``run``/``resume`` then returns with ``stopped=True``.
 
         On the simulator this presses the STOP key, which ends the move in
-        progress at once; on a real arm the job stops after it.
+        progress at once; on a real arm the job stops after it. Asked before
+        ``run``, it makes ``run`` return at once; ``resume`` forgets it.
         """
         self._halt.set()
         sim = self.arm.simulator
