@@ -284,7 +284,9 @@ def _draw(args) -> int:
     if args.html:
         _write_html(args.html, path, name, report.seconds)
         print(f"HTML written: {args.html}")
-    return 1 if report.stopped else 0
+    if report.stopped:  # the Teach Control's STOP key
+        raise UserError(f"the STOP key stopped the job after {report.done} of {report.total} moves")
+    return 0
 
 
 def _print_report(report, on_sim, fast, units):
