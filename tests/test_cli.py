@@ -6,12 +6,15 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 import umsgpack
 
 from tmlib import arm
+from tmlib.sim import Simulator
+from tmlib.sim.pty import PtyServer
 
 BOUND = 0.01 + arm.RESOLUTION
 
@@ -78,6 +81,28 @@ def test_a_simulator_url_of_ones_own_stands_at_the_pose(tmp_path):
         re.search(r"worst ink deviation: ([\d.]+) in, within the bound", run.stdout)[1]
     )
     assert deviation <= BOUND
+
+
+def test_a_real_arm_on_a_serial_device_and_its_stop_key(tmp_path):
+    """The simulator on a pseudo-terminal is, to the command, a real arm on a device."""
+    sim = Simulator(timescale=0.2, pose="Cal Pt--")
+    with PtyServer(sim) as server:
+        command = [sys.executable, "-m", "tmlib", "draw", "square", "--port", server.device]
+        job = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+        deadline = time.monotonic() + 60
+        while sum(len(s) for s in sim.ink) < 200 or not sim.busy:  # in a move, well into it
+            assert time.monotonic() < deadline and job.poll() is None
+            time.sleep(0.002)
+        sim.press("STOP")  # on the Teach Control
+        out, err = job.communicate(timeout=60)
+    assert job.returncode == 1
+    assert f"arm: {server.device}, reset at Cal Pt--" in out
+    assert re.search(r"stopped after \d+ of \d+ moves; time taken: [\d.]+ s \(wall clock\)", out)
+    assert "worst ink deviation: not measured (a real arm; look at the paper)" in out
+    assert re.fullmatch(
+        r"tmlib draw: error: the STOP key stopped the job after \d+ of \d+ moves\n", err
+    )
 
 
 def test_fuzzy_speed_and_lost_steps_are_reported(tmp_path):
