@@ -56,7 +56,10 @@ def chromium_path() -> str:
 # --- the browser ---------------------------------------------------------------------
 
 
-@pytest.fixture(scope="session")
+# Package scope: the browser and the lab end with the last test here. While
+# Playwright's sync API runs, the main thread has a running asyncio loop, and
+# later tests that call asyncio.run() would fail.
+@pytest.fixture(scope="package")
 def browser():
     try:
         from playwright.sync_api import Error, sync_playwright
@@ -397,7 +400,7 @@ def lab(lab_server):
     lab_server.shutdown_kernels()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def lab_server(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("jupyterlab")
     env = _lab_env(tmp)

@@ -1,0 +1,1 @@
+"""Real-browser tests (Chromium through Playwright): see conftest.py."""
