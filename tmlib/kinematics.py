@@ -36,6 +36,7 @@ __all__ = [
     "cart_disp",
     "named_pose_steps",
     "check_steps",
+    "within_ranges",
     "ROLL_FRAMES",
 ]
 
@@ -280,6 +281,22 @@ def _limit_problems(t1, t2, t3, p, r, g, eps=_ANGLE_EPS):
             )
         )
     return problems
+
+
+def within_ranges(q) -> np.ndarray:
+    """Which joint vectors (..., 6) are inside every range of ``arm.JOINT_LIMITS``.
+
+    The same checks ``cart_cmd`` makes, as a mask instead of an error.
+
+    >>> within_ranges([[0, 0.5, -1.7, -1.57, 0, 0], [0, 0.5, 0.3, 0, 0, 0]])
+    array([ True, False])
+    """
+    q = np.asarray(q, dtype=float)
+    flat = q.reshape(-1, 6)
+    bad = np.zeros(len(flat), dtype=bool)
+    for mask, _ in _limit_problems(*np.ascontiguousarray(flat.T)):
+        bad |= mask
+    return ~bad.reshape(q.shape[:-1])
 
 
 def _raise_first(problems, shown, fmt=None, offset=0):

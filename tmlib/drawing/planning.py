@@ -88,13 +88,7 @@ _OFFSETS = np.array(list(itertools.product((-1, 0, 1), repeat=5)), dtype=np.int6
 
 def _in_ranges(steps):
     """Which register vectors (..., 6) are inside every joint range of ``arm.JOINT_LIMITS``."""
-    q = joints.steps_to_angles(steps).reshape(-1, 6)
-    # kinematics' own range checks, so the ranges are written down in one place
-    problems = kinematics._limit_problems(*q.T)
-    bad = np.zeros(len(q), dtype=bool)
-    for mask, _ in problems:
-        bad |= mask
-    return ~bad.reshape(np.shape(steps)[:-1])
+    return kinematics.within_ranges(joints.steps_to_angles(steps))
 
 
 def nearest_registers(poses, roll_frame="arm") -> np.ndarray:
