@@ -26,9 +26,10 @@ lint: $(STAMP)
 test: lint
 	$(BIN)/python -m pytest tmlib tests README.md --ignore=tests/browser
 	$(BIN)/python -m pytest tests/browser
-	@if ls notebooks/*.ipynb >/dev/null 2>&1; then \
-	  $(BIN)/python -m pytest -o addopts="" --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks; \
-	fi
+	@# nbval three runs in a row: saved outputs that pass once but not always are a bug
+	for run in 1 2 3; do \
+	  $(BIN)/python -m pytest -o addopts="" --nbval --nbval-sanitize-with notebooks/sanitize.cfg notebooks || exit 1; \
+	done
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
