@@ -320,11 +320,31 @@ def summary(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _merge_streams(outputs) -> list:
+    """Consecutive stream outputs of one name as one: where the kernel splits a cell's
+    printing into messages varies from run to run.
+
+    >>> _merge_streams([{"output_type": "stream", "name": "stdout", "text": "a"},
+    ...                 {"output_type": "stream", "name": "stdout", "text": "b\\n"}])
+    [{'output_type': 'stream', 'name': 'stdout', 'text': 'ab\\n'}]
+    """
+    merged = []
+    for out in outputs:
+        last = merged[-1] if merged else {}
+        streams = out.get("output_type") == last.get("output_type") == "stream"
+        if streams and out.get("name") == last.get("name"):
+            last["text"] += out["text"]
+        else:
+            merged.append(out)
+    return merged
+
+
 def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
     """Run an instructor's notebook and save it with its outputs, for nbval to check.
 
-    Saves nothing that changes from run to run: no cell timings, no widget state
-    and no widget views, whose model ids are new on every run (a widget's text
+    Saves nothing that changes from run to run: no cell timings, no stream output
+    split where the kernel happened to send it (consecutive pieces are joined), no
+    widget state and no widget views, whose model ids are new on every run (a widget's text
     form stays; nbval compares that and skips the view). nbclient keeps widget
     state while it runs, since an ``interact``'s output widget fails without it.
     Raises ``nbclient.exceptions.CellExecutionError`` (and leaves the file as it
@@ -338,6 +358,8 @@ def execute(notebook, timeout: float = CELL_TIMEOUT) -> None:
     nb.metadata.pop("widgets", None)
     for cell in nb.cells:
         cell.metadata.pop("execution", None)
+        if "outputs" in cell:
+            cell.outputs = _merge_streams(cell.outputs)
         for out in cell.get("outputs", []):  # a fresh model id every run, and no state to show
             out.get("data", {}).pop(_WIDGET_VIEW, None)
     nbformat.write(nb, path)
