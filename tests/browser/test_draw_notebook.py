@@ -1,6 +1,7 @@
-"""The drawing widgets as a student uses them, in a real JupyterLab, in Chromium:
-a stroke drawn with the mouse on the sketch pad moves the 3D arm, a teach-pendant
-key jogs the (simulated) arm, and STOP stops a running "draw it" job.
+"""Notebook 06 as a student uses it, in a real JupyterLab, in Chromium: all its
+cells run; its 3D views show the arm; a stroke drawn with the mouse on the sketch
+pad moves the 3D arm; a teach-pendant key jogs the (simulated) arm; STOP stops a
+running "draw it" job.
 
 The notebook runs once for the module (Run > Run All Cells); the tests share it
 and each checks what changed from where the last one left off.
@@ -8,37 +9,30 @@ and each checks what changed from where the last one left off.
 
 from __future__ import annotations
 
-import nbformat
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-NOTEBOOK = "drawing_widgets.ipynb"
-CELLS = [
-    "from tmlib import Teachmover\n"
-    "from tmlib.widgets import SketchPad, TeachPendant\n"
-    'arm = Teachmover("teachmover://sim?timescale=1")  # moves take their real time\n'
-    "pad = SketchPad(arm)\n"
-    "pad",
-    "pendant = TeachPendant(arm, pad.view)\npendant",
-]
+ROOT_DIR = Path(__file__).resolve().parents[2]
+NOTEBOOK = "06_draw.ipynb"
 PAD = (550, 425)  # the sketch canvas' own pixels: US letter at 50 px an inch
 
 
 @pytest.fixture(scope="module")
 def notebook(browser, lab_server, tools):
-    """The widgets' notebook, opened in a page and run; the page is yielded."""
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(source) for source in CELLS]
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3",
-        "language": "python",
-    }
-    nbformat.write(nb, lab_server.root / NOTEBOOK)
+    """Notebook 06, copied to the lab's folder, opened in a page and run; yields the page."""
+    shutil.copy(ROOT_DIR / "notebooks" / NOTEBOOK, lab_server.root / NOTEBOOK)
     page = tools.new_page(browser)
     lab_server.open(page, NOTEBOOK)
-    errors = lab_server.run_all(page)
+    errors = lab_server.run_all(page, timeout=240_000)
     assert errors == [], errors
+    # anywidget gives a widget's model 2 s to load its JavaScript; a model that misses
+    # it drops every later update from the kernel (a pad that never shows the kernel's
+    # strokes, a 3D view that never moves). Say so, rather than time out later.
+    late = [e for e in page.console.errors if "[anywidget]" in e]
+    assert not late, f"a widget did not start in the browser (the page was too busy?): {late}"
     yield page
     page.context.close()
     lab_server.shutdown_kernels()
@@ -61,6 +55,9 @@ def test_a_mouse_stroke_moves_the_arm(notebook, lab_server, shots, tools):
     assert sketch.bounding_box()["width"] >= PAD[0]
     view = view_canvas(page, tools, sketch)
     before = shots(view, "view-before")
+    drawn = tools.not_background(before).mean()
+    assert 0.1 < drawn < 0.9, f"{drawn:.1%} of the pad's 3D view is not background"
+    shots(page, "lab")
     pose_before = np.array(lab.value(page, "pad.view.pose.tolist()"))
 
     # From Cal Pt (pad 275, 275) one inch away from the base and one to the arm's right.
