@@ -251,7 +251,12 @@ class Lab:
         )
 
     def run_all(self, page, timeout=120_000):
-        """Run every cell (Run > Run All Cells); wait for them; return the error outputs."""
+        """Run every cell (Run > Run All Cells); wait for them; return the error outputs.
+
+        Fails if a widget did not start in the browser: anywidget gives a widget's
+        model 2 s to load its JavaScript, and a model that misses it drops every
+        later update from the kernel (a sketch pad that never shows the kernel's
+        strokes, a 3D view that never moves) with no sign on the page."""
         page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
         page.wait_for_function(
             """() => {
@@ -267,6 +272,9 @@ class Lab:
             timeout=timeout,
             polling=250,
         )
+        late = [e for e in page.console.errors if "[anywidget]" in e]
+        if late:
+            pytest.fail(f"a widget did not start in the browser (too busy?): {late}", pytrace=False)
         return page.evaluate(
             """() => {
               const cells = window.jupyterapp.shell.currentWidget.content.model.cells;

@@ -28,11 +28,6 @@ def notebook(browser, lab_server, tools):
     lab_server.open(page, NOTEBOOK)
     errors = lab_server.run_all(page, timeout=240_000)
     assert errors == [], errors
-    # anywidget gives a widget's model 2 s to load its JavaScript; a model that misses
-    # it drops every later update from the kernel (a pad that never shows the kernel's
-    # strokes, a 3D view that never moves). Say so, rather than time out later.
-    late = [e for e in page.console.errors if "[anywidget]" in e]
-    assert not late, f"a widget did not start in the browser (the page was too busy?): {late}"
     yield page
     page.context.close()
     lab_server.shutdown_kernels()
