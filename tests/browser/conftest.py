@@ -1,10 +1,10 @@
 """Real-browser fixtures: Debian's Chromium driven by Playwright, and a real JupyterLab.
 
-* ``browser``: one headless Chromium for the whole run, started from the Debian
+* ``browser``: one headless Chromium for these tests, started from the Debian
   package (Playwright's own browsers are not used). Each ``page`` gets a fresh
   browser context; the profile is Playwright's own temporary directory, deleted
   when the browser closes. If Chromium cannot start, the test FAILS and says why.
-* ``lab``: one JupyterLab server for the whole run (``lab_server``), on
+* ``lab``: one JupyterLab server for these tests (``lab_server``), on
   127.0.0.1 and a free port, with a random token, every Jupyter/IPython
   directory in a temporary one, and a temporary notebook folder; each test's
   kernels are shut down after it. The server is shut down (kernels first) and
@@ -73,15 +73,13 @@ def browser():
             pytrace=False,
         )
     pw = sync_playwright().start()
+    chromium = error = None
     try:
-        chromium, error = (
-            pw.chromium.launch(
-                executable_path=path, args=CHROMIUM_ARGS, headless=True, timeout=60_000
-            ),
-            None,
+        chromium = pw.chromium.launch(
+            executable_path=path, args=CHROMIUM_ARGS, headless=True, timeout=60_000
         )
     except Error as e:
-        chromium, error = None, e.message.splitlines()[0]
+        error = e.message.splitlines()[0]  # the rest is Playwright's whole launch log
     if chromium is None:
         pw.stop()
         pytest.fail(
