@@ -43,6 +43,18 @@ def view_canvas(page, tools, widget):
     return tools.wait_for_webgl(page, output_of(page, widget))
 
 
+def test_every_3d_view_shows_the_scene(notebook, shots, tools):
+    page = notebook
+    outputs = page.locator(".jp-OutputArea-output").filter(
+        has=page.locator("canvas:not([data-tm])")
+    )
+    assert outputs.count() >= 3  # section 3's view, the pad's, the pendant's
+    for k in range(outputs.count()):
+        canvas = tools.wait_for_webgl(page, outputs.nth(k))
+        drawn = tools.not_background(shots(canvas, f"view-{k}")).mean()
+        assert 0.1 < drawn < 0.9, f"{drawn:.1%} of 3D view {k} is not background"
+
+
 def test_a_mouse_stroke_moves_the_arm(notebook, lab_server, shots, tools):
     page, lab = notebook, lab_server
     sketch = page.locator('[data-tm="sketch-canvas"]').first
