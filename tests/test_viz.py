@@ -834,22 +834,17 @@ def test_widget_javascript_parses(tmp_path):
     assert "export default { render }" in _ESM
 
 
+def _fresh_python(code):
+    """What ``code`` prints in a fresh interpreter, split into words."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT_DIR))
+    run = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    return run.stdout.split()
+
+
 def test_import_tmlib_does_not_load_meshcat():
     code = "import sys, tmlib; print('meshcat' in sys.modules, 'tmlib.viz' in sys.modules)"
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        check=True,
-        env=dict(os.environ, PYTHONPATH=str(ROOT_DIR)),
-    )
-    assert out.stdout.split() == ["False", "False"]
+    assert _fresh_python(code) == ["False", "False"]
     code = "import sys, tmlib.viz; print('anywidget' in sys.modules)"
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        check=True,
-        env=dict(os.environ, PYTHONPATH=str(ROOT_DIR)),
-    )
-    assert out.stdout.split() == ["False"]
+    assert _fresh_python(code) == ["False"]
