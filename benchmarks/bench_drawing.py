@@ -18,7 +18,22 @@ simplest to the strongest:
 
 Goal (issue): at least 3x fewer commands than uniform sampling at the same
 worst-case deviation. A second table sums the six pictures at other
-tolerances. Every deviation is measured the same way
+tolerances.
+
+The ``floor`` column is a lower bound on the pen-down moves of *any* plan,
+for the pictures made of straight lines (square, house, palm tree). A
+joint-interpolated move bows away from its own chord; inside a tube of radius
+tol round a straight line that bow can be at most 2 tol. So, even with
+real-valued registers and waypoints anywhere in the tube, a line needs at
+least as many moves as the fewest pieces it can be cut into with each piece's
+bow (ends on the line, ``kinematics.inverse``, no rounding) at most 2 tol; a
+dynamic programme over points 0.01 in apart finds that number. A bend of
+over 20 deg between two lines is a waypoint of every plan (the pen's path in
+a joint move bends by at most 0.24 rad per inch on the sheet, far too little
+to turn it within 0.01 in); a gentler bend might be passed by one move, so
+the floor is the lines' sum less one per gentle bend. ``uniform / floor`` is
+the most any planner could gain over the best of the three samplers.
+Every deviation is measured the same way
 (``waypoint_deviations``: both ways between the pen's joint-interpolated
 curve and the stroke). Planning time is the best of 5 runs for the palm tree.
 
@@ -29,8 +44,9 @@ import time
 
 import numpy as np
 
-from tmlib import cart_cmd
+from tmlib import cart_cmd, kinematics
 from tmlib.drawing import (
+    DEFAULT_TOLERANCE,
     MENU,
     SHAPES,
     nearest_registers,
@@ -44,6 +60,7 @@ from tmlib.drawing import (
 SPACINGS = np.geomspace(1.0, 0.005, 60)
 TOLERANCES = (0.0075, 0.01, 0.02, 0.05)
 CORNER_DEG = 20.0
+GENTLE_BEND_DEG = 20.0
 
 
 def _flat(points):
@@ -95,11 +112,70 @@ def coarsest(strokes, target, sampler, snap):
     return None
 
 
+def _bows(curves):
+    """The farthest each curve (J, S, 3) gets from its own chord."""
+    a, ab = curves[:, :1], curves[:, -1:] - curves[:, :1]
+    t = np.clip(((curves - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+    return np.linalg.norm(curves - a - t[..., None] * ab, axis=-1).max(axis=1)
+
+
+def line_floor(a, b, tol, step=0.01, samples=41, longest=3.0):
+    """The fewest joint-interpolated moves along the line a-b with every bow <= 2 tol."""
+    pts, _ = resample(np.array([a, b]), step)
+    poses = pen_poses(_flat(pts))
+    poses[:, 3:5] = np.radians(poses[:, 3:5])  # (kinematics works in radians)
+    q = kinematics.inverse(poses)  # real-valued joint angles: no rounding
+    arc = np.linalg.norm(pts - pts[0], axis=1)
+    s = np.linspace(0.0, 1.0, samples)[None, :, None]
+    fewest = np.full(len(pts), np.inf)
+    fewest[0] = 0
+    for i in range(len(pts) - 1):
+        js = np.arange(i + 1, len(pts))
+        js = js[arc[js] - arc[i] <= longest]  # (a 3 in move bows far more than 0.02 in)
+        curves = kinematics.forward(q[i] + s * (q[js] - q[i])[:, None, :])[..., :3]
+        ok = js[_bows(curves) <= 2 * tol]
+        fewest[ok] = np.minimum(fewest[ok], fewest[i] + 1)
+    return int(fewest[-1])
+
+
+def sharpest_joint_bend(n=20_000, seed=0):
+    """The most a pen-down joint move bends (rad per inch), over random moves on the sheet."""
+    rng = np.random.default_rng(seed)
+    a = np.column_stack([rng.uniform(4.5, 10.5, n), rng.uniform(-3, 3, n)])
+    heading = rng.uniform(0, 2 * np.pi, n)
+    b = a + rng.uniform(0.1, 2, n)[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
+    keep = (np.hypot(*b.T) > 4.5) & (np.hypot(*b.T) < 11)  # the sheet, roughly
+    q = []
+    for ends in (a[keep], b[keep]):
+        poses = pen_poses(ends)
+        poses[:, 3:5] = np.radians(poses[:, 3:5])
+        q.append(kinematics.inverse(poses))
+    s = np.linspace(0.0, 1.0, 201)[None, :, None]
+    c = kinematics.forward(q[0][:, None] + s * (q[1] - q[0])[:, None])[..., :3]
+    v, acc = np.gradient(c, axis=1), np.gradient(np.gradient(c, axis=1), axis=1)
+    bend = np.linalg.norm(np.cross(v, acc), axis=-1) / np.linalg.norm(v, axis=-1) ** 3
+    return float(bend[:, 2:-2].max())
+
+
+def polyline_floor(strokes, tol):
+    """The floor of a picture of straight lines (see above), or None for curves."""
+    lines = [(a, b) for s in strokes for a, b in zip(s[:-1], s[1:], strict=True)]
+    gentle = 0
+    for stroke in strokes:
+        d = np.diff(stroke, axis=0)
+        heading = np.arctan2(d[:, 1], d[:, 0])
+        turn = np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
+        gentle += int((turn <= GENTLE_BEND_DEG).sum())
+    if 2 * gentle >= len(lines):
+        return None  # a curve drawn as many short lines: the bound would say nothing
+    return sum(line_floor(a, b, tol) for a, b in lines) - gentle
+
+
 def main():
     print("pen-down @STEP commands at tolerance 0.01 in, 4 in pictures at (7.5, 0) in")
     head = (
         f"{'picture':<10} {'plan':>5} {'worst in':>9} {'plan s':>7} | "
-        f"{'naive':>12} {'snapped':>12} {'corners':>12}"
+        f"{'naive':>12} {'snapped':>12} {'corners':>12} | {'floor':>5} {'uniform/floor':>13}"
     )
     print(head)
     print("-" * len(head))
@@ -110,7 +186,7 @@ def main():
         plan = plan_drawing(strokes)
         seconds = time.perf_counter() - start
         planned, target = plan.counts()["draw"], plan.deviation
-        cells = []
+        cells, uniform_counts = [], []
         for key, sampler, snap in (
             ("naive", uniform_points, False),
             ("snapped", uniform_points, True),
@@ -121,12 +197,26 @@ def main():
                 cells.append(f"{'none':>12}")
                 continue
             h, commands, _ = found
+            uniform_counts.append(commands)
             ratios[key].append(commands / planned)
             cells.append(f"{commands:>5} {commands / planned:4.1f}x")
+        floor = polyline_floor(strokes, plan.tolerance)
+        if floor is None:
+            cells.append(f"| {'-':>5} {'-':>13}")
+        else:  # against the best of the three samplers
+            cells.append(f"| {floor:>5} {min(uniform_counts) / floor:12.1f}x")
         print(f"{name:<10} {planned:>5} {target:>9.5f} {seconds:>7.3f} | " + " ".join(cells))
     print("-" * len(head))
     means = "  ".join(f"{k} {np.mean(v):.1f}x" for k, v in ratios.items() if v)
     print(f"mean ratio, uniform / plan: {means}  (goal >= 3x)")
+    # what the floor assumes: a bend over 20 deg needs a waypoint
+    half = np.radians(GENTLE_BEND_DEG) / 2
+    needed = 2 * half / (4 * DEFAULT_TOLERANCE / np.tan(half))
+    print(
+        f"floor: a joint move's pen path bends at most {sharpest_joint_bend():.2f} rad/in on "
+        f"the sheet; passing a {GENTLE_BEND_DEG:g} deg bend within {DEFAULT_TOLERANCE} in "
+        f"takes about {needed:.1f} rad/in"
+    )
 
     print("\nall six pictures, pen-down commands by tolerance (uniform at the plan's worst)")
     print(f"{'tolerance':>9} {'plan':>5} {'naive':>12} {'corners':>12}")
