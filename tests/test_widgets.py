@@ -23,7 +23,7 @@ from tmlib.drawing.strokes import resample
 from tmlib.sim import Simulator
 from tmlib.sim.pty import PtyServer
 from tmlib.viz import ArmView, RecordingWindow
-from tmlib.viz.scene import ROOT
+from tmlib.viz.scene import INCH, ROOT
 from tmlib.widgets import (
     JOG_KEYS,
     SPEEDS,
@@ -613,6 +613,44 @@ def test_a_pad_made_without_a_view_shows_the_3d_view_in_the_widget():
     pad = SketchPad()
     assert isinstance(pad.view.window, NotebookWindow)
     assert pad.view.window in pad.children[1].children
+
+
+def _seen_in_pane(view, width, height, points):
+    """Which arm-frame points (inches) meshcat's default camera (75 deg high) shows in a
+    width x height pane, from the scene's own root transform and camera position."""
+    root = np.diag([INCH, INCH, INCH, 1.0])
+    eye = np.array([0.55, 0.42, 0.6])  # meshcat's viewer as our scene sets it up
+    for c in view.scene.commands():
+        u = c.unpack()
+        if u["type"] == "set_transform" and u["path"] == ROOT:
+            root = np.array(u["matrix"], dtype=float).reshape(4, 4).T  # column-major
+        if u["type"] == "set_property" and u["path"].startswith("/Cameras/"):
+            eye = np.array(u["value"], dtype=float)
+    world = points @ root[:3, :3].T + root[:3, 3]
+    world = world[:, [0, 2, 1]] * [1, 1, -1]  # z up -> meshcat's y-up camera frame
+    forward = -eye / np.linalg.norm(eye)  # the camera looks at the origin, y up
+    right = np.cross(forward, [0, 1, 0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = world - eye
+    depth = rel @ forward
+    half_h = math.tan(math.radians(75 / 2))
+    x = (rel @ right) / depth / (half_h * width / height)
+    y = (rel @ up) / depth / half_h
+    return (depth > 0) & (np.abs(x) < 1) & (np.abs(y) < 1)
+
+
+@pytest.mark.parametrize("pose", ["Home", "Cal Pt", "Cal Pt--"])
+def test_the_pads_narrow_3d_view_shows_the_whole_arm(pose):
+    pad = SketchPad()
+    q = joints.steps_to_angles(kinematics.named_pose_steps(pose))
+    points = kinematics.joint_positions(q)
+    pane = (300, pad.model.height)  # the pad's 3D view beside the 550 px canvas on a laptop
+    seen = _seen_in_pane(pad.view, *pane, points)
+    assert seen.all(), f"{pose}: joints {np.flatnonzero(~seen)} are outside the pad's view"
+    # meshcat's default camera, which a wide view keeps, would cut the arm at Home
+    if pose == "Home":
+        assert not _seen_in_pane(ArmView(), *pane, points).all()
 
 
 def test_import_tmlib_widgets_loads_no_widget_library():

@@ -129,6 +129,41 @@ class ArmView:
             out.append(cmd.set_property(f"{ROOT}/arm/pen", "visible", False))
         return out
 
+    def look_at(self, target, camera) -> None:
+        """Point every window's camera at ``target`` from ``camera`` (inches, arm frame).
+
+        The mouse then orbits the view about ``target``. A narrow window, such
+        as the sketch pad's, needs the camera farther back than the default
+        (front right of the base, about 35 in away, looking at the base).
+        meshcat's camera always looks at meshcat's origin (this viewer has no
+        command to move its target), so the scene is shifted to put ``target``
+        there.
+
+        >>> view = ArmView()
+        >>> view.look_at(target=(8, 0, 4), camera=(30, -30, 24))
+        >>> [c.unpack()["path"] for c in view.window.commands[-2:]]
+        ['/teachmover', '/Cameras/default/rotated/<object>']
+        >>> view.window.commands[-1].unpack()["value"]   # y up, metres, from the target
+        [0.5588, 0.508, 0.762]
+        """
+        target, camera = (np.asarray(v, dtype=float) for v in (target, camera))
+        if target.shape != (3,) or camera.shape != (3,):
+            raise ValueError("target and camera are (x, y, z) points in inches")
+        if not (np.isfinite(target).all() and np.isfinite(camera).all()):
+            raise ValueError("target and camera must be finite")
+        if np.allclose(target, camera):
+            raise ValueError("the camera cannot be at the point it looks at")
+        frame = np.diag([INCH, INCH, INCH, 1.0])
+        frame[:3, 3] = -target * INCH
+        x, y, z = (camera - target) * INCH
+        self._emit(
+            [
+                cmd.set_transform(ROOT, frame),
+                # the camera sits in meshcat's y-up frame: (x, y, z) -> (x, z, -y)
+                cmd.set_property(_CAMERA, "position", [round(float(v), 6) for v in (x, z, -y)]),
+            ]
+        )
+
     def show_sheet(self, center=SHEET_CENTER, size=SHEET_SIZE, grid=1.0) -> None:
         """Lay the calibration sheet on the table: paper, an inch grid, Cal Pt marked.
 

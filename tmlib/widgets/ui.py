@@ -76,6 +76,11 @@ def _window_widgets(view):
     return [win for win in getattr(view, "windows", []) if isinstance(win, w.Widget)]
 
 
+# The pad's 3D view is narrow (beside a sheet-sized canvas): look at the middle of
+# the arm's reach from farther back than meshcat's default, so the arm fits at Home.
+_PAD_CAMERA = {"target": (8.0, 0.0, 3.0), "camera": (24.0, -22.0, 16.0)}
+
+
 class SketchPad(w.VBox, _Messages):
     """Draw on the calibration sheet with the mouse; the 3D arm follows each stroke,
     and "draw it" sends the sketch to ``arm`` as a drawing job.
@@ -124,6 +129,7 @@ class SketchPad(w.VBox, _Messages):
             view.show_sheet(
                 center=(sh.x_near + sh.depth / 2, sh.y_center), size=(sh.depth, sh.width)
             )
+            view.look_at(**_PAD_CAMERA)
         self.view = view
         self.arm = arm
         self.follow, self.fps = bool(follow), fps
