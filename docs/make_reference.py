@@ -38,6 +38,7 @@ MODULES = [
     "tmlib.course.notebook",
     "tmlib.course.grade",
     "tmlib.cli",
+    "tmlib.examples.block_stacking",
 ]
 
 OUT = Path(__file__).with_name("reference.md")

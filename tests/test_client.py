@@ -4,13 +4,11 @@ import contextlib
 import math
 import os
 import re
-import runpy
 import subprocess
 import sys
 import threading
 import time
 import tty
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -348,10 +346,11 @@ def test_check_steps_names_the_joint(delta, joint):
 
 
 def test_block_stacking_example_stacks_largest_first(capsys):
-    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "block_stacking.py"))
+    from tmlib.examples import block_stacking
+
     port = "teachmover://sim?timescale=0&pen=0&pose=Cal+Pt--&seed=1"
-    widths = example["main"]([port])
-    assert widths == pytest.approx(example["SIM_WIDTHS"], abs=1 / 371)
+    widths = block_stacking.main([port])
+    assert widths == pytest.approx(block_stacking.SIM_WIDTHS, abs=1 / 371)
     out = capsys.readouterr().out
     assert "measured widths (mm): [25.4 38.1 31.7]" in out
     # all three on the place of the largest, each on the one bigger than itself

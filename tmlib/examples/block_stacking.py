@@ -8,11 +8,11 @@ finally go Home. As in the thesis, a STOP on the Teach Control ends it cleanly
 Run it on the simulated arm (it places the blocks itself), ten times faster
 than real time::
 
-    python examples/block_stacking.py
+    python -m tmlib.examples.block_stacking
 
 or on a real Teachmover standing at Cal Pt-- with three blocks at ``PLACES``::
 
-    python examples/block_stacking.py /dev/ttyUSB0
+    python -m tmlib.examples.block_stacking /dev/ttyUSB0
 """
 
 from __future__ import annotations
