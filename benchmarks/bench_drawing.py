@@ -25,17 +25,18 @@ for the pictures made of straight lines (square, house, palm tree). A
 joint-interpolated move bows away from its own chord; inside a tube of radius
 tol round a straight line that bow can be at most 2 tol. So, even with
 real-valued registers and waypoints anywhere in the tube, a line needs at
-least as many moves as the fewest pieces it can be cut into with each piece's
-bow (ends on the line, ``kinematics.inverse``, no rounding) at most 2 tol; a
-dynamic programme over points 0.01 in apart finds that number. A bend of
-over 20 deg between two lines is a waypoint of every plan (the pen's path in
-a joint move bends by at most 0.24 rad per inch on the sheet, far too little
-to turn it within 0.01 in); a gentler bend might be passed by one move, so
+least as many moves as the fewest pieces it can be cut into with each
+piece's bow (ends on the line, ``kinematics.inverse``, no rounding) at most
+2 tol: ``bow_floor`` finds that number. A bend of over 20 deg between two
+lines is a waypoint of every plan (the pen's path in a joint move bends by
+at most 0.24 rad per inch on the sheet, far too little to turn it within
+0.01 in; measured each run); a gentler bend might be passed by one move, so
 the floor is the lines' sum less one per gentle bend. ``uniform / floor`` is
 the most any planner could gain over the best of the three samplers.
-Every deviation is measured the same way
-(``waypoint_deviations``: both ways between the pen's joint-interpolated
-curve and the stroke). Planning time is the best of 5 runs for the palm tree.
+
+Every deviation is measured the same way (``waypoint_deviations``: both ways
+between the pen's joint-interpolated curve and the stroke). Planning time is
+the best of 5 runs for the palm tree.
 
     python -m benchmarks.bench_drawing
 """
@@ -49,6 +50,7 @@ from tmlib.drawing import (
     DEFAULT_TOLERANCE,
     MENU,
     SHAPES,
+    bow_floor,
     nearest_registers,
     pen_poses,
     place,
@@ -112,32 +114,6 @@ def coarsest(strokes, target, sampler, snap):
     return None
 
 
-def _bows(curves):
-    """The farthest each curve (J, S, 3) gets from its own chord."""
-    a, ab = curves[:, :1], curves[:, -1:] - curves[:, :1]
-    t = np.clip(((curves - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
-    return np.linalg.norm(curves - a - t[..., None] * ab, axis=-1).max(axis=1)
-
-
-def line_floor(a, b, tol, step=0.01, samples=41, longest=3.0):
-    """The fewest joint-interpolated moves along the line a-b with every bow <= 2 tol."""
-    pts, _ = resample(np.array([a, b]), step)
-    poses = pen_poses(_flat(pts))
-    poses[:, 3:5] = np.radians(poses[:, 3:5])  # (kinematics works in radians)
-    q = kinematics.inverse(poses)  # real-valued joint angles: no rounding
-    arc = np.linalg.norm(pts - pts[0], axis=1)
-    s = np.linspace(0.0, 1.0, samples)[None, :, None]
-    fewest = np.full(len(pts), np.inf)
-    fewest[0] = 0
-    for i in range(len(pts) - 1):
-        js = np.arange(i + 1, len(pts))
-        js = js[arc[js] - arc[i] <= longest]  # (a 3 in move bows far more than 0.02 in)
-        curves = kinematics.forward(q[i] + s * (q[js] - q[i])[:, None, :])[..., :3]
-        ok = js[_bows(curves) <= 2 * tol]
-        fewest[ok] = np.minimum(fewest[ok], fewest[i] + 1)
-    return int(fewest[-1])
-
-
 def sharpest_joint_bend(n=20_000, seed=0):
     """The most a pen-down joint move bends (rad per inch), over random moves on the sheet."""
     rng = np.random.default_rng(seed)
@@ -168,7 +144,7 @@ def polyline_floor(strokes, tol):
         gentle += int((turn <= GENTLE_BEND_DEG).sum())
     if 2 * gentle >= len(lines):
         return None  # a curve drawn as many short lines: the bound would say nothing
-    return sum(line_floor(a, b, tol) for a, b in lines) - gentle
+    return sum(bow_floor(a, b, tol) for a, b in lines) - gentle
 
 
 def main():

@@ -25,6 +25,7 @@ from tmlib.drawing import (
     SHAPES,
     as_strokes,
     bounding_box,
+    bow_floor,
     check_reachable,
     connect_the_dots,
     fit_unit_box,
@@ -532,6 +533,43 @@ def test_a_looser_tolerance_takes_fewer_moves_and_each_keeps_its_own():
 def test_a_tolerance_finer_than_the_half_steps_says_so():
     with pytest.raises(Unreachable, match="the nearest half-step registers already put the pen"):
         plan_drawing(place(SHAPES["square"]), tolerance=0.0005)
+
+
+# --- the floor no plan can beat on a straight line --------------------------------------
+
+
+@pytest.mark.parametrize("name", ["square", "house"])
+def test_no_line_of_a_picture_is_planned_in_fewer_moves_than_its_bow_floor(name):
+    for stroke in place(SHAPES[name]):
+        for a, b in zip(stroke[:-1], stroke[1:], strict=True):
+            planned = plan_drawing([[tuple(a), tuple(b)]]).counts()["draw"]
+            assert 1 <= bow_floor(a, b) <= planned
+
+
+def test_the_bow_floor_follows_the_sagitta_of_a_swing_round_the_base():
+    # A line across the arm at reach x is nearly an arc of radius x about the base: a
+    # move L long bows about L^2 / (8 x), so no piece may be longer than sqrt(16 tol x).
+    for x in (5.0, 7.0, 9.0, 11.0):
+        estimate = math.ceil(3.0 / math.sqrt(16 * TOL * x))
+        assert bow_floor((x, -1.5), (x, 1.5)) in (estimate, estimate + 1)
+    assert bow_floor((7, -0.2), (7, 0.2)) == 1
+    # ... and pieces grow as the square root of the tolerance
+    coarse, fine = (bow_floor((5.5, -2), (5.5, 2), t) for t in (0.04, 0.01))
+    assert 1.5 <= fine / coarse <= 2.5
+
+
+@pytest.mark.parametrize(
+    "args, error, message",
+    [
+        (((6, 0, 0), (7, 0)), ValueError, "are \\(x, y\\) points on the paper"),
+        (((6, 0), (7, math.nan)), ValueError, "are \\(x, y\\) points on the paper"),
+        (((6, 0), (7, 0), 0.0), ValueError, "tolerance must be a positive number"),
+        (((6, 0), (15, 0)), Unreachable, "point 1 at \\(15, 0\\) in cannot be drawn"),
+    ],
+)
+def test_bow_floor_refuses_what_it_cannot_measure(args, error, message):
+    with pytest.raises(error, match=message):
+        bow_floor(*args)
 
 
 def test_plan_starts_and_parks_where_it_is_told():

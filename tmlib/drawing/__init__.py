@@ -40,6 +40,7 @@ from .planning import (
     KINDS,
     Move,
     Plan,
+    bow_floor,
     interpolate,
     nearest_registers,
     plan_drawing,
@@ -107,4 +108,5 @@ __all__ = [
     "text_progress",
     "to_inches",
     "waypoint_deviations",
+    "bow_floor",
 ]

@@ -63,6 +63,7 @@ __all__ = [
     "nearest_registers",
     "interpolate",
     "waypoint_deviations",
+    "bow_floor",
     "Move",
     "Plan",
     "plan_drawing",
@@ -301,6 +302,64 @@ def _farther(points, options, miss, here, i, j, tol):
 
 def _xyz(p):
     return ", ".join(f"{c:.4g}" for c in p)
+
+
+def _bows(curves):
+    """The farthest each pen curve (J, S, 3) gets from its own chord."""
+    a, ab = curves[:, :1], curves[:, -1:] - curves[:, :1]
+    t = np.clip(np.einsum("jsk,jk->js", curves - a, ab[:, 0]) / (ab * ab).sum(-1), 0.0, 1.0)
+    return np.linalg.norm(curves - a - t[..., None] * ab, axis=-1).max(axis=1)
+
+
+def bow_floor(a, b, tolerance=DEFAULT_TOLERANCE, *, grip=0.0, step=0.01) -> int:
+    """The fewest joint-interpolated moves *any* plan can draw the straight line a-b with.
+
+    A move whose pen stays within ``tolerance`` of a straight line bows at most
+    2 ``tolerance`` away from its own chord: the curve and its chord both lie in
+    the tube of that radius round the line. So cut the line, at points ``step``
+    inches apart, into the fewest pieces whose moves bow no more than that,
+    with real-valued joint angles (``kinematics.inverse``, no rounding to
+    half-steps) and the pen straight down at the ``grip`` opening (a dynamic
+    programme). A plan in whole half-steps cannot do with fewer; the one
+    liberty taken is that the pieces' ends are on the line, where a plan's
+    waypoints may be anywhere in the tube (which changes a move's bow only a
+    little). ``a`` and ``b`` are (x, y) on the paper, inches, arm frame.
+
+    >>> bow_floor((5.5, -2), (5.5, 2))   # 4 in across the arm: it swings round the base
+    5
+    >>> bow_floor((5.5, 0), (9.5, 0))    # 4 in straight out
+    4
+    >>> lines = [[(5.5, -2), (5.5, 2)], [(5.5, 0), (9.5, 0)]]
+    >>> [plan_drawing([line]).counts()["draw"] for line in lines]   # the planner's moves
+    [6, 5]
+    """
+    try:
+        ends = np.array([a, b], dtype=float)
+    except (TypeError, ValueError):
+        ends = None
+    if ends is None or ends.shape != (2, 2) or not np.isfinite(ends).all():
+        raise ValueError(f"a and b are (x, y) points on the paper, inches; got {a!r}, {b!r}")
+    for name, value in (("tolerance", tolerance), ("step", step)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number of inches, got {value!r}")
+    check_reachable([ends], grip=grip, spacing=step)  # names a point the pen cannot reach
+    points, _ = resample(ends, step)
+    poses = pen_poses(points, 0.0, grip)
+    poses[:, 3] = -0.5 * np.pi  # kinematics works in radians
+    q = kinematics.inverse(poses)
+    arc = np.linalg.norm(points - points[0], axis=1)
+    s = np.linspace(0.0, 1.0, 41)[None, :, None]
+    fewest = np.full(len(points), np.inf)
+    fewest[0] = 0
+    for i in range(len(points) - 1):
+        js = np.arange(i + 1, len(points))
+        js = js[arc[js] - arc[i] <= 3.0]  # a 3 in move bows far more than any tolerance here
+        curves = kinematics.forward(q[i] + s * (q[js] - q[i])[:, None, :])[..., :3]
+        ok = js[_bows(curves) <= 2 * tolerance]
+        fewest[ok] = np.minimum(fewest[ok], fewest[i] + 1)
+    if not np.isfinite(fewest[-1]):
+        raise ValueError(f"no cut of the line into pieces {step:g} in apart bows little enough")
+    return int(fewest[-1])
 
 
 # --- plans ----------------------------------------------------------------------------
