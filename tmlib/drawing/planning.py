@@ -347,13 +347,11 @@ def bow_floor(a, b, tolerance=DEFAULT_TOLERANCE, *, grip=0.0, step=0.01) -> int:
     poses = pen_poses(points, 0.0, grip)
     poses[:, 3] = -0.5 * np.pi  # kinematics works in radians
     q = kinematics.inverse(poses)
-    arc = np.linalg.norm(points - points[0], axis=1)
     s = np.linspace(0.0, 1.0, 41)[None, :, None]
-    fewest = np.full(len(points), np.inf)
+    fewest = np.full(len(points), np.inf)  # moves to reach each point
     fewest[0] = 0
     for i in range(len(points) - 1):
         js = np.arange(i + 1, len(points))
-        js = js[arc[js] - arc[i] <= 3.0]  # a 3 in move bows far more than any tolerance here
         curves = kinematics.forward(q[i] + s * (q[js] - q[i])[:, None, :])[..., :3]
         ok = js[_bows(curves) <= 2 * tolerance]
         fewest[ok] = np.minimum(fewest[ok], fewest[i] + 1)
