@@ -69,6 +69,13 @@ def _flat(points):
     return np.column_stack([points, np.zeros(len(points))])
 
 
+def turns(stroke):
+    """How far the stroke turns at each of its inner points, degrees."""
+    d = np.diff(stroke, axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    return np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
+
+
 def uniform_points(stroke, h):
     """naive / snapped sampling: the stroke's own points, lines cut into parts <= h."""
     pts, _ = resample(stroke, h)
@@ -78,10 +85,7 @@ def uniform_points(stroke, h):
 def corner_points(stroke, h, fine=0.01):
     """corners sampling: a fine polyline, with waypoints every ~h between corners."""
     dense, index = resample(stroke, fine)
-    d = np.diff(stroke, axis=0)
-    heading = np.arctan2(d[:, 1], d[:, 0])
-    turn = np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
-    corners = [0, *(index[1:-1][turn > CORNER_DEG]), len(dense) - 1]
+    corners = [0, *(index[1:-1][turns(stroke) > CORNER_DEG]), len(dense) - 1]
     arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     way = {0}
     for a, b in zip(corners[:-1], corners[1:], strict=True):
@@ -138,10 +142,7 @@ def polyline_floor(strokes, tol):
     lines = [(a, b) for s in strokes for a, b in zip(s[:-1], s[1:], strict=True)]
     gentle = 0
     for stroke in strokes:
-        d = np.diff(stroke, axis=0)
-        heading = np.arctan2(d[:, 1], d[:, 0])
-        turn = np.degrees(np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi))
-        gentle += int((turn <= GENTLE_BEND_DEG).sum())
+        gentle += int((turns(stroke) <= GENTLE_BEND_DEG).sum())
     if 2 * gentle >= len(lines):
         return None  # a curve drawn as many short lines: the bound would say nothing
     return sum(bow_floor(a, b, tol) for a, b in lines) - gentle

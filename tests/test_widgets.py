@@ -23,7 +23,7 @@ from tmlib.drawing.strokes import resample
 from tmlib.sim import Simulator
 from tmlib.sim.pty import PtyServer
 from tmlib.viz import ArmView, RecordingWindow
-from tmlib.viz.scene import INCH, ROOT
+from tmlib.viz.scene import ROOT
 from tmlib.widgets import (
     JOG_KEYS,
     SPEEDS,
@@ -618,9 +618,7 @@ def test_a_pad_made_without_a_view_shows_the_3d_view_in_the_widget():
 def _seen_in_pane(view, width, height, points):
     """Which arm-frame points (inches) meshcat's default camera (75 deg high) shows in a
     width x height pane, from the scene's own root transform and camera position."""
-    root = np.diag([INCH, INCH, INCH, 1.0])
-    eye = np.array([0.55, 0.42, 0.6])  # meshcat's viewer as our scene sets it up
-    for c in view.scene.commands():
+    for c in view.scene.commands():  # the scene always sets both up
         u = c.unpack()
         if u["type"] == "set_transform" and u["path"] == ROOT:
             root = np.array(u["matrix"], dtype=float).reshape(4, 4).T  # column-major

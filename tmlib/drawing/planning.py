@@ -304,11 +304,10 @@ def _xyz(p):
     return ", ".join(f"{c:.4g}" for c in p)
 
 
-def _bows(curves):
-    """The farthest each pen curve (J, S, 3) gets from its own chord."""
-    a, ab = curves[:, :1], curves[:, -1:] - curves[:, :1]
-    t = np.clip(np.einsum("jsk,jk->js", curves - a, ab[:, 0]) / (ab * ab).sum(-1), 0.0, 1.0)
-    return np.linalg.norm(curves - a - t[..., None] * ab, axis=-1).max(axis=1)
+def _check_inches(**values):
+    for name, value in values.items():
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number of inches, got {value!r}")
 
 
 def bow_floor(a, b, tolerance=DEFAULT_TOLERANCE, *, grip=0.0, step=0.01) -> int:
@@ -339,9 +338,7 @@ def bow_floor(a, b, tolerance=DEFAULT_TOLERANCE, *, grip=0.0, step=0.01) -> int:
         ends = None
     if ends is None or ends.shape != (2, 2) or not np.isfinite(ends).all():
         raise ValueError(f"a and b are (x, y) points on the paper, inches; got {a!r}, {b!r}")
-    for name, value in (("tolerance", tolerance), ("step", step)):
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive number of inches, got {value!r}")
+    _check_inches(tolerance=tolerance, step=step)
     check_reachable([ends], grip=grip, spacing=step)  # names a point the pen cannot reach
     points, _ = resample(ends, step)
     poses = pen_poses(points, 0.0, grip)
@@ -353,7 +350,9 @@ def bow_floor(a, b, tolerance=DEFAULT_TOLERANCE, *, grip=0.0, step=0.01) -> int:
     for i in range(len(points) - 1):
         js = np.arange(i + 1, len(points))
         curves = kinematics.forward(q[i] + s * (q[js] - q[i])[:, None, :])[..., :3]
-        ok = js[_bows(curves) <= 2 * tolerance]
+        curves -= curves[:, :1]  # from the piece's start: _segment_distances wants that
+        bows = _segment_distances(curves, curves[:, :1], curves[:, -1:]).max(axis=(1, 2))
+        ok = js[bows <= 2 * tolerance]
         fewest[ok] = np.minimum(fewest[ok], fewest[i] + 1)
     if not np.isfinite(fewest[-1]):
         raise ValueError(f"no cut of the line into pieces {step:g} in apart bows little enough")
@@ -596,9 +595,7 @@ def plan_drawing(
     shoulder, and the arm reaches 14 in (2L)
     """
     strokes = as_strokes(strokes)
-    for name, value in (("tolerance", tolerance), ("clearance", clearance), ("spacing", spacing)):
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive number of inches, got {value!r}")
+    _check_inches(tolerance=tolerance, clearance=clearance, spacing=spacing)
     check_reachable(
         strokes, roll=roll, roll_frame=roll_frame, grip=grip, clearance=clearance, spacing=spacing
     )
