@@ -346,6 +346,26 @@ class World:
         self._strokes = []
         self._inking = False
 
+    def set_by_hand(self, steps) -> None:
+        """Hands put the arm at ``steps`` (half-steps from Home), its motors off.
+
+        The stroke the pen was drawing ends where the hands lifted it (no line
+        to the new place); a pen that lands on the paper leaves one dot there,
+        and the next move goes on from that dot.
+
+        >>> w = World(start="Home")
+        >>> w.set_by_hand([0, -522, 1159, 384, 384, 1159])    # Cal Pt: the pen on the paper
+        >>> [s.round(3).tolist() for s in w.ink]
+        [[[5.003, 0.0]]]
+        """
+        self.motors = np.array(steps, dtype=np.int64)
+        self._inking = False
+        if self.touching():
+            x, y = self.pose()[:2]
+            self._strokes.append([(float(x), float(y))])
+            self._inking = True
+        self._carry()
+
     # --- moving ------------------------------------------------------------------------
 
     def lost_steps(self, delta, sp: int) -> np.ndarray:
