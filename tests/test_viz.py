@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 from tmlib import arm, dh, joints, kinematics
 from tmlib.viz import PART_NAMES, ArmView, RecordingWindow, ServerWindow, arm_transforms
 from tmlib.viz import commands as cmd
+from tmlib.viz.describe import pose_text
 from tmlib.viz.scene import INCH, PEN_CONTACT, ROOT, _quaternions
 from tmlib.viz.windows import viewer_js
 
@@ -795,17 +796,23 @@ def test_notebook_window_sends_command_bytes(frontend):
     assert "handle_command_bytearray" in data["state"]["_esm"]
     frontend.clear()
     view = ArmView(window, sheet=False)
-    messages = custom(frontend)
+    sent = custom(frontend)
+    messages = [(m, b) for m, b in sent if m["type"] == "commands"]
     # Numbered batches, so a view knows which its starting scene already holds.
     seqs = [m.pop("seq") for m, _ in messages]
     assert seqs == list(range(1, len(messages) + 1))
     assert [m for m, _ in messages] == [{"type": "commands"}] * len(messages)
     assert [b for _, bufs in messages for b in bufs] == [c.data for c in _all(view)]
+    # The rest is the text alternative: the pose at Home, in words, after its commands.
+    assert sent[-1] == ({"type": "describe", "timeline": [[0.0, pose_text(np.zeros(6))]]}, [])
     frontend.clear()
-    view.show_pose([0.1, 0.2, -0.3, -0.4, 0.5, 0.6])
-    ((msg, bufs),) = custom(frontend)
+    q = [0.1, 0.2, -0.3, -0.4, 0.5, 0.6]
+    view.show_pose(q)
+    (msg, bufs), said = custom(frontend)
     assert len(bufs) == len(PART_NAMES)
     assert msg == {"type": "commands", "seq": seqs[-1] + 1}
+    assert said == ({"type": "describe", "timeline": [[0.0, pose_text(q)]]}, [])
+    assert window._alt == pose_text(q)
 
 
 def _all(view):
@@ -864,7 +871,8 @@ def test_a_notebook_window_keeps_the_scene_in_its_state(frontend):
     frontend.clear()
     view.show_named("Home")
     kinds = [(t, d.get("method")) for t, d, _ in frontend]
-    assert kinds == [("comm_msg", "update"), ("comm_msg", "custom")]  # the state first
+    # The scene's state first, then its batch; then the pose in words, state and message.
+    assert kinds == [("comm_msg", "update"), ("comm_msg", "custom")] * 2
     ((state, buffers),) = updates(frontend, "_scene")
     assert state["seq"] == custom(frontend)[0][0]["seq"]
     assert buffers == [c.data for c in view.scene.commands()]

@@ -19,6 +19,18 @@ is still busy with later cells) shows the arm as soon as the viewer is there,
 with no request to the kernel. Later batches come as numbered custom messages;
 a view skips those its scene already holds.
 
+A view speaks too: beside its canvas is a text alternative (``data-tm="view-text"``,
+a polite live region, visually hidden), the arm's joint angles, hand opening and
+pen tip in inches (``tmlib.viz.describe``). ``ArmView`` sends it with every pose
+and animation (``describe``), and the view steps through an animation's timeline
+as it plays, writing the region no more often than every ``SPEAK_GAP_S``
+seconds, so a screen reader is not flooded while the arm draws.
+
+meshcat's own control panel (dat.gui: the scene tree's checkboxes, the
+animation controls) is hidden in these views unless ``controls=True``: the
+course's widgets are how a student drives the arm, and the panel is neither
+labelled nor reachable with the keyboard.
+
 A view has a real size however it is laid out: at least ``MIN_WIDTH_PX`` wide
 (beside other widgets it takes ``PREFERRED_WIDTH``, or goes below them in a
 narrow row), and it ignores the zero sizes of a hidden tab, re-fitting itself
@@ -38,7 +50,7 @@ import traitlets
 from .commands import SceneState
 from .windows import viewer_js
 
-__all__ = ["NotebookWindow", "ViewerBundle", "viewer_bundle"]
+__all__ = ["NotebookWindow", "ViewerBundle", "viewer_bundle", "SPEAK_GAP_S"]
 
 #: How long a view waits for meshcat's viewer before it says it did not start (it
 #: still starts if the viewer comes later).
@@ -47,11 +59,70 @@ LOAD_TIMEOUT_S = 60
 #: when there is room (``PREFERRED_WIDTH``: a narrower row puts it below them).
 MIN_WIDTH_PX = 280
 PREFERRED_WIDTH = "280px"
+#: The least time between two writes of a view's text alternative (seconds).
+SPEAK_GAP_S = 1.5
 
 _ESM = r"""
 const LOAD_TIMEOUT_MS = __LOAD_TIMEOUT_S__ * 1000;
 const MIN_WIDTH_PX = __MIN_WIDTH_PX__;
 const NOT_FOUND_MS = 5000;  // a page that is restoring its widgets registers them one by one
+const SPEAK_GAP_MS = __SPEAK_GAP_S__ * 1000;
+// meshcat's panel, hidden in a view made without controls; the text alternative, unseen.
+const CSS = ".tm-no-controls .dg.main, .tm-no-controls .dg.ac { display: none !important; }\n" +
+  ".tm-view-text { position: absolute; width: 1px; height: 1px; margin: -1px; padding: 0; " +
+  "border: 0; overflow: hidden; clip: rect(0 0 0 0); clip-path: inset(50%); " +
+  "white-space: nowrap; }";
+
+function style() {  // once per page
+  if (document.getElementById("tm-view-style")) return;
+  const sheet = document.createElement("style");
+  sheet.id = "tm-view-style";
+  sheet.textContent = CSS;
+  document.head.appendChild(sheet);
+}
+
+// The text alternative: a polite live region that follows the arm, stepping through
+// each animation's timeline ([seconds, text] pairs) on the page's clock, and written
+// at most every SPEAK_GAP_MS (the last text always gets there).
+function speaker(region, first) {
+  let timeline = [[0, first]], start = performance.now(), shown = first, last = -Infinity;
+  let timer = null;
+  region.textContent = first;
+  function now() {  // the timeline's text for this moment
+    const t = (performance.now() - start) / 1000;
+    let text = timeline[0][1];
+    for (const [at, said] of timeline) if (at <= t) text = said;
+    return text;
+  }
+  function tick() {
+    timer = null;
+    const wait = last + SPEAK_GAP_MS - performance.now();
+    if (wait > 0) {
+      timer = setTimeout(tick, wait);
+      return;
+    }
+    const text = now();
+    if (text !== shown) {
+      region.textContent = shown = text;
+      last = performance.now();
+      region.dataset.said = String((Number(region.dataset.said) || 0) + 1);
+    }
+    const end = timeline[timeline.length - 1][0];
+    const left = end * 1000 - (performance.now() - start);
+    if (left > 0) timer = setTimeout(tick, Math.min(left, SPEAK_GAP_MS));  // still moving
+  }
+  return {
+    hear(said) {  // null: the arm stopped where it is
+      timeline = said && said.length ? said : [[0, now()]];
+      start = performance.now();
+      if (timer === null) tick();
+    },
+    stop() {
+      if (timer !== null) clearTimeout(timer);
+      timer = null;
+    },
+  };
+}
 
 function asBytes(buffer) {
   if (buffer instanceof ArrayBuffer) return new Uint8Array(buffer);
@@ -142,7 +213,9 @@ function sceneOf(model) {
 }
 
 function render({ model, el }) {
+  style();
   el.classList.add("tm-view-widget");
+  if (!model.get("controls")) el.classList.add("tm-no-controls");
   const pane = document.createElement("div");  // the viewer puts its menu in the pane
   pane.dataset.tm = "view";
   pane.style.position = "relative";
@@ -160,7 +233,13 @@ function render({ model, el }) {
     "font: 14px sans-serif; color: #555; background: #f4f4f4; border: 1px dashed #bbb;";
   note.textContent = "loading the 3D view\u2026";
   pane.appendChild(note);
-  el.appendChild(pane);
+  const region = document.createElement("div");  // the view in words, for a screen reader
+  region.dataset.tm = "view-text";
+  region.className = "tm-view-text";
+  region.setAttribute("aria-live", "polite");
+  region.setAttribute("aria-label", "the 3D view in words");
+  el.append(pane, region);
+  const speech = speaker(region, model.get("_alt"));
 
   let viewer = null, observer = null, closed = false, have = 0;
   const waiting = [];  // batches that came before the viewer: [seq, buffers]
@@ -171,6 +250,7 @@ function render({ model, el }) {
     pane.dataset.seq = String(have);
   };
   const onMessage = (msg, buffers) => {
+    if (msg.type === "describe") speech.hear(msg.timeline);
     if (msg.type !== "commands") return;
     if (viewer) apply(msg.seq, buffers);
     else waiting.push([msg.seq, buffers]);
@@ -232,6 +312,7 @@ function render({ model, el }) {
   return () => {
     closed = true;
     clearTimeout(timer);
+    speech.stop();
     model.off("change:height", onHeight);
     model.off("msg:custom", onMessage);
     if (viewer) {
@@ -246,6 +327,7 @@ export default { render };
 """
 _ESM = _ESM.replace("__LOAD_TIMEOUT_S__", str(LOAD_TIMEOUT_S))
 _ESM = _ESM.replace("__MIN_WIDTH_PX__", str(MIN_WIDTH_PX))
+_ESM = _ESM.replace("__SPEAK_GAP_S__", str(SPEAK_GAP_S))
 
 
 @lru_cache(maxsize=1)
@@ -293,7 +375,8 @@ def viewer_bundle() -> ViewerBundle:
 
 
 class NotebookWindow(anywidget.AnyWidget):
-    """meshcat's viewer in the output cell (an anywidget), ``height`` pixels high.
+    """meshcat's viewer in the output cell (an anywidget), ``height`` pixels high;
+    ``controls`` shows meshcat's own control panel (hidden by default).
 
     Show it by making it (or the ``ArmView`` using it) a cell's last value.
 
@@ -309,10 +392,15 @@ class NotebookWindow(anywidget.AnyWidget):
     _viewer_key = traitlets.Unicode("").tag(sync=True)
     _scene = traitlets.Dict({"seq": 0, "commands": []}).tag(sync=True)
     height = traitlets.Int(400).tag(sync=True)
+    controls = traitlets.Bool(False).tag(sync=True)
+    _alt = traitlets.Unicode("").tag(sync=True)  # the text alternative at the last pose
 
-    def __init__(self, height: int = 400, **kwargs):
+    def __init__(self, height: int = 400, *, controls: bool = False, **kwargs):
         if not isinstance(height, int) or height < 50:
             raise ValueError(f"height is a whole number of pixels >= 50, got {height!r}")
+        if not isinstance(controls, bool):
+            raise ValueError(f"controls is True or False, got {controls!r}")
+        kwargs["controls"] = controls
         # The bundle's model is opened first, so the page has it before any view renders.
         kwargs.setdefault("_viewer", viewer_bundle().model_id)
         kwargs.setdefault("_viewer_key", viewer_key())
@@ -337,6 +425,36 @@ class NotebookWindow(anywidget.AnyWidget):
             self._seq += 1
             self._scene = {"seq": self._seq, "commands": [c.data for c in self.scene.commands()]}
             self.send({"type": "commands", "seq": self._seq}, buffers=[c.data for c in commands])
+
+    def describe(self, timeline) -> None:
+        """Tell the view's text alternative what the arm does: ``timeline`` is
+        ``[seconds, text]`` pairs from now (``tmlib.viz.describe.motion_texts``), or
+        None when the arm stopped where it is. ``ArmView`` calls it.
+
+        >>> window = NotebookWindow()
+        >>> window.describe([[0.0, "base 0.0°"], [1.0, "base 5.0°"]])
+        >>> window._alt
+        'base 5.0°'
+        >>> window.describe([[0.0]])
+        Traceback (most recent call last):
+        ...
+        ValueError: a timeline is [seconds, text] pairs, got [[0.0]]
+        """
+        if timeline is not None:
+            ok = isinstance(timeline, list | tuple) and all(
+                isinstance(p, list | tuple)
+                and len(p) == 2
+                and isinstance(p[0], int | float)
+                and isinstance(p[1], str)
+                for p in timeline
+            )
+            if not ok or not timeline:
+                raise ValueError(f"a timeline is [seconds, text] pairs, got {timeline!r}")
+            timeline = [[float(t), text] for t, text in timeline]
+        with self._lock:  # after the commands of the same move, never before them
+            if timeline is not None:
+                self._alt = timeline[-1][1]
+            self.send({"type": "describe", "timeline": timeline})
 
     def beside(self) -> NotebookWindow:
         """Lay the window out beside other widgets in a row: ``PREFERRED_WIDTH`` wide

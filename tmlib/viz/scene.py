@@ -25,6 +25,7 @@ import numpy as np
 from .. import arm, joints, kinematics
 from . import commands as cmd
 from . import threejs
+from .describe import motion_texts
 from .model import PART_NAMES, arm_transforms, joint_vectors, part_shapes
 from .windows import RecordingWindow
 
@@ -100,12 +101,24 @@ class ArmView:
         """
         window.send_commands(self.scene.commands())
         self.windows.append(window)
+        if hasattr(window, "describe"):
+            window.describe(motion_texts(self.pose[None], 1.0))
 
     def _emit(self, commands):
         for c in commands:
             self.scene.apply(c)
         for w in self.windows:
             w.send_commands(commands)
+
+    def _describe(self, frames, fps=1.0):
+        """Tell the windows with a text alternative (``describe``: a notebook view's)
+        what the arm does: the poses ``frames`` at ``fps``, or None, it stopped."""
+        speaking = [w for w in self.windows if hasattr(w, "describe")]
+        if not speaking:
+            return
+        timeline = None if frames is None else motion_texts(frames, fps)
+        for w in speaking:
+            w.describe(timeline)
 
     def _ipython_display_(self):
         from IPython.display import display
@@ -232,6 +245,7 @@ class ArmView:
         if self.trail:
             out += self._extend_trail(before, transforms[_PEN, :3, 3])
         self._emit(out)
+        self._describe(q[None])
 
     def _extend_trail(self, a, b):
         """Ink from tip ``a`` to tip ``b`` if both touch the paper (re-sends one piece)."""
@@ -389,6 +403,7 @@ class ArmView:
         out += self._packer.pack(transforms[-1])
         out.append(cmd.set_animation(clips, play=play, repetitions=repetitions))
         self._emit(out)
+        self._describe(q if play else q[-1:], fps)
         return (len(q) - 1) / fps
 
     def animate_steps(self, steps, fps=30.0, *, between=0, **options) -> float:
@@ -441,6 +456,7 @@ class ArmView:
         """Stop the animation playing (the arm stays where it got to in each window
         until the next pose is shown)."""
         self._emit([cmd.set_animation([], play=False)])
+        self._describe(None)
 
     def _job_ink(self, tips, fps):
         """Ink objects of a job, each shown from the frame its first segment ends."""
