@@ -16,6 +16,12 @@ Stable hooks for browser tests: every button carries a class ``tm-<name>``
 ``tm-jog-B-minus``, ... ``tm-speed``, ``tm-grip``, ``tm-free``), the message
 line ``tm-message``, the readout ``tm-readout``, and the canvas
 ``data-tm="sketch-canvas"``.
+
+For a keyboard and a screen reader: every button is a real ``<button>`` with an
+``aria-label`` (the words on it; the pendant's "−" and "+" keys say their joint,
+"B minus, base"), named in the browser by ``tmlib.widgets.a11y.AccessibleNames``;
+the message line is a polite live region; focus shows as a blue ring; the
+sheet draws from the keyboard too (``tmlib.widgets.canvas.KEYBOARD_HELP``).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from .. import arm as _arm
 from ..drawing import LETTER, MENU, SHAPES, place
 from ..drawing.registry import running_job
 from ..errors import ArmBusy
+from .a11y import ROOT_CLASS, AccessibleNames
 from .canvas import SketchCanvas
 from .jobs import JobRunner
 from .pendant import JOG_KEYS, JOG_MEANING, PendantModel, stop_arm
@@ -40,9 +47,13 @@ __all__ = ["SketchPad", "TeachPendant", "readout_table", "sheet_view"]
 _BLANK = "(pick a picture)"
 
 
-def _button(label, name, tooltip="", style=""):
+def _button(label, name, tooltip="", style="", names=None, aria=None):
+    """A button of class ``tm-<name>``; ``names`` (a dict) gets its accessible name,
+    ``aria`` or else the words on it (for ``AccessibleNames``)."""
     b = w.Button(description=label, tooltip=tooltip or label, button_style=style)
     b.add_class(f"tm-{name}")
+    if names is not None:
+        names[f"tm-{name}"] = aria or label
     b.layout.width = "auto"
     b.layout.flex = "0 0 auto"  # a narrow row wraps the buttons, it never cuts their labels
     return b
@@ -190,15 +201,19 @@ class SketchPad(w.VBox, _Messages):
             height=self.model.height,
             ppi=self.model.ppi,
             mark=mark,
+            origin=[sheet.x_near, sheet.y_center + sheet.width / 2],
         )
         self.menu = w.Dropdown(options=[_BLANK, *MENU], value=_BLANK, description="picture")
         self.menu.add_class("tm-menu")
         self.menu.observe(self._menu_changed, names="value")
-        self.undo_button = _button("undo", "undo", "take back the last stroke")
-        self.clear_button = _button("clear", "clear", "a blank sheet")
-        self.draw_button = _button("draw it", "draw", "send the sketch to the arm", "success")
-        self.resume_button = _button("resume", "resume", "carry on after a STOP")
-        self.stop_button = _button("STOP", "stop", "stop the arm", "danger")
+        names = {}  # each button's accessible name, by its class
+        self.undo_button = _button("undo", "undo", "take back the last stroke", names=names)
+        self.clear_button = _button("clear", "clear", "a blank sheet", names=names)
+        self.draw_button = _button(
+            "draw it", "draw", "send the sketch to the arm", "success", names=names
+        )
+        self.resume_button = _button("resume", "resume", "carry on after a STOP", names=names)
+        self.stop_button = _button("STOP", "stop", "stop the arm", "danger", names=names)
         self.undo_button.on_click(lambda _b: self._safely(self.undo))
         self.clear_button.on_click(lambda _b: self._safely(self.clear))
         self.draw_button.on_click(lambda _b: self._safely(self.draw_it))
@@ -217,9 +232,17 @@ class SketchPad(w.VBox, _Messages):
                 self.stop_button,
             ]
         )
+        self.names = AccessibleNames(names=names, live=["tm-message"])
         super().__init__(
-            [tools, _row([self.canvas, *_window_widgets(view)]), self.progress, self.message]
+            [
+                tools,
+                _row([self.canvas, *_window_widgets(view)]),
+                self.progress,
+                self.message,
+                self.names,
+            ]
         )
+        self.add_class(ROOT_CLASS)
         self.say("draw on the sheet: the base is below its bottom edge")
 
     # --- strokes ---------------------------------------------------------------------
@@ -482,14 +505,28 @@ class TeachPendant(w.VBox, _Messages):
         self.model = PendantModel(arm, degrees=degrees, inches=inches, view=view)
         self.free_at = free_at
         self.buttons = {}
+        names = {}  # each key's accessible name, by its class
         rows = []
         for key in JOG_KEYS:
-            minus = _button("\u2212", f"jog-{key}-minus", f"{key}-: {JOG_MEANING[key]}")
-            plus = _button("+", f"jog-{key}-plus", f"{key}+: {JOG_MEANING[key]}")
+            name = JOG_MEANING[key].split(":")[0]
+            # "−" and "+" alone say nothing to a screen reader: the name says which joint.
+            minus = _button(
+                "\u2212",
+                f"jog-{key}-minus",
+                f"{key}-: {JOG_MEANING[key]}",
+                names=names,
+                aria=f"{key} minus, {name}",
+            )
+            plus = _button(
+                "+",
+                f"jog-{key}-plus",
+                f"{key}+: {JOG_MEANING[key]}",
+                names=names,
+                aria=f"{key} plus, {name}",
+            )
             for b in (minus, plus):
                 b.layout.width = "2.8em"
             self.buttons[f"{key}-"], self.buttons[f"{key}+"] = minus, plus
-            name = JOG_MEANING[key].split(":")[0]
             label = w.HTML(
                 f'<div style="text-align:center;line-height:1.1"><b>{key}</b><br>'
                 f'<small style="color:#666">{name}</small></div>',
@@ -509,7 +546,7 @@ class TeachPendant(w.VBox, _Messages):
         ]
         column = []
         for label, name, tip, style in functions:
-            self.buttons[label] = b = _button(label, name, tip, style)
+            self.buttons[label] = b = _button(label, name, tip, style, names=names)
             b.layout.width = "6.5em"
             column.append(b)
         self.buttons["STOP"].layout.height = "4.5em"
@@ -523,7 +560,9 @@ class TeachPendant(w.VBox, _Messages):
             [title, w.HBox([w.VBox(rows), w.VBox(column)]), self.readout],
             layout=w.Layout(flex="0 0 auto"),
         )
-        super().__init__([_row([keys, *_window_widgets(view)]), self.message])
+        self.names = AccessibleNames(names=names, live=["tm-message"])
+        super().__init__([_row([keys, *_window_widgets(view)]), self.message, self.names])
+        self.add_class(ROOT_CLASS)
         _PENDANTS.add(self)
         self._update()
         self.say("ready: each press moves one joint")

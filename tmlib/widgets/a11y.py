@@ -1,0 +1,119 @@
+"""``AccessibleNames``: accessible names and a visible focus for the controls of a widget.
+
+ipywidgets draws real ``<button>`` elements, reachable with Tab, but gives them
+no ``aria-label``: a screen reader reads the pendant's "−" key as "minus",
+whatever joint it moves. This small anywidget sits (unseen) inside a box marked
+with the class ``tm-a11y``; in the browser it finds the box's controls by their
+``tm-<name>`` classes and gives each its name, makes the message lines polite
+live regions (``role="status"``: a screen reader says what the widget says), and
+puts a focus ring on every control of the box (``FOCUS_CSS``: 3 px of blue with a
+white halo, at least 3:1 against the button and against the page). Controls that
+render later (ipywidgets builds a box's children one by one) are named as they
+come.
+
+Stable hook for browser tests: the element the widget renders has
+``data-tm="a11y"`` and ``data-named``, the number of controls it has named.
+
+>>> names = AccessibleNames(names={"tm-undo": "undo"}, live=["tm-message"])
+>>> names.names, names.live, names.layout.display
+({'tm-undo': 'undo'}, ['tm-message'], 'none')
+"""
+
+from __future__ import annotations
+
+import json
+
+import anywidget
+import ipywidgets
+import traitlets
+
+__all__ = ["AccessibleNames", "FOCUS_CSS", "ROOT_CLASS"]
+
+#: The class of the box whose controls an ``AccessibleNames`` inside it names.
+ROOT_CLASS = "tm-a11y"
+#: The focus ring: keyboard focus only (``:focus-visible``), not a mouse click's.
+#: #0b57d0 is 6.6:1 against white; the white halo keeps it clear of a coloured button.
+FOCUS_CSS = f"""
+.{ROOT_CLASS} button:focus-visible, .{ROOT_CLASS} select:focus-visible,
+.{ROOT_CLASS} input:focus-visible, .{ROOT_CLASS} [tabindex]:focus-visible {{
+  outline: 3px solid #0b57d0 !important;
+  outline-offset: 2px !important;
+  box-shadow: 0 0 0 2px #ffffff !important;
+}}
+"""
+
+_ESM = r"""
+const CSS = __CSS__;
+const ROOT = __ROOT__;
+
+function style() {  // once per page
+  if (document.getElementById("tm-a11y-style")) return;
+  const sheet = document.createElement("style");
+  sheet.id = "tm-a11y-style";
+  sheet.textContent = CSS;
+  document.head.appendChild(sheet);
+}
+
+function render({ model, el }) {
+  el.dataset.tm = "a11y";
+  el.dataset.named = "0";
+  style();
+  let observer = null, closed = false;
+
+  function name(root) {
+    let named = 0;
+    for (const [cls, label] of Object.entries(model.get("names"))) {
+      for (const node of root.getElementsByClassName(cls)) {
+        if (node.getAttribute("aria-label") !== label) node.setAttribute("aria-label", label);
+        named += 1;
+      }
+    }
+    for (const cls of model.get("live")) {
+      for (const node of root.getElementsByClassName(cls)) {
+        if (node.getAttribute("role") !== "status") node.setAttribute("role", "status");
+      }
+    }
+    el.dataset.named = String(named);
+  }
+
+  // The view is put in its box after it renders: wait until it is in the page.
+  function attach() {
+    if (closed) return;
+    const root = el.isConnected ? el.closest("." + ROOT) : null;
+    if (!root) {
+      setTimeout(attach, 50);
+      return;
+    }
+    name(root);
+    observer = new MutationObserver(() => name(root));
+    observer.observe(root, { childList: true, subtree: true });
+  }
+  attach();
+
+  return () => {
+    closed = true;
+    if (observer) observer.disconnect();
+  };
+}
+
+export default { render };
+"""
+_ESM = _ESM.replace("__CSS__", json.dumps(FOCUS_CSS)).replace("__ROOT__", json.dumps(ROOT_CLASS))
+
+
+class AccessibleNames(anywidget.AnyWidget):
+    """Names the controls of the ``tm-a11y`` box it is put in: ``names`` maps a control's
+    class (``tm-undo``...) to its ``aria-label``; the elements of the classes in ``live``
+    become polite live regions. It shows nothing itself.
+
+    >>> AccessibleNames(names={"tm-stop": "STOP"}).live
+    []
+    """
+
+    _esm = _ESM
+    names = traitlets.Dict({}).tag(sync=True)
+    live = traitlets.List([]).tag(sync=True)
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("layout", ipywidgets.Layout(display="none"))
+        super().__init__(**kwargs)
