@@ -62,6 +62,7 @@ from . import sim as _sim  # noqa: F401  (registers teachmover:// with pyserial)
 from .errors import (
     ApproachFailed,
     BadReply,
+    BadValue,
     CommandRefused,
     PortError,
     ProtocolError,
@@ -70,8 +71,10 @@ from .errors import (
     TeachmoverError,
     Unreachable,
 )
+from .instruments import instruments_of
 from .kinematics import cart_cmd
 from .protocol import TOUCH_INPUT, decode
+from .sim.protocol_teachmover import parse_url
 
 __all__ = [
     "Teachmover",
@@ -134,25 +137,69 @@ def _shown(data: bytes) -> str:
     )
 
 
+def _url_pose(port):
+    """The named pose a simulator URL stands its arm at (Home if it names none), or None
+    for any other port (and a URL the port itself will refuse, saying why)."""
+    if not isinstance(port, str) or not port.startswith(f"{SIM_URL.split(':')[0]}:"):
+        return None
+    try:
+        pose = parse_url(port).get("pose", "Home")
+        kinematics.named_pose_steps(pose)
+    except (serial.SerialException, ValueError):
+        return None
+    return pose
+
+
 class Teachmover:
     """A Teachmover on ``port`` (see the module docstring).
 
     ``pose`` names where the arm was when its registers were last zeroed (at
-    power-on or ``@RESET``); with ``port=None`` the simulated arm stands there.
+    power-on or ``@RESET``; default Home); with ``port=None`` the simulated arm
+    stands there. A simulator URL's own ``pose`` is the client's, so
+    ``Teachmover("teachmover://sim?pose=Cal+Pt")`` knows it is at Cal Pt and
+    ``pose=`` is not needed with it (given, it must name the same pose).
     ``speed`` is the SP of moves (0-245, larger is faster); ``timeout`` is the
     slack in seconds added to every reply's expected time.
+
+    Besides its commands, every arm offers what jobs need, the same on a
+    simulated and a real one (``tmlib.instruments``): ``clock`` (``now()``:
+    model time on the simulator, the monotonic wall clock on a real arm;
+    ``timescale``), ``press_stop()``, and the instruments ``ink``,
+    ``microphone``, ``motors`` (where the motors truly are), ``blocks`` and
+    ``teach_control`` (its keys, and hands that set the arm at a pose), each
+    of which a real arm has ``Absent``: false, and saying why when used.
 
     >>> with Teachmover(pose="Cal Pt") as arm:      # the simulator, in real time
     ...     arm.port_name, arm.simulator.world.touching()
     ('teachmover://sim?pose=Cal%20Pt', True)
+    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
+    ...     arm.pose, arm.cart_disp()[:3].round(2) + 0, bool(arm.ink)
+    ('Cal Pt', array([5., 0., 0.]), True)
+    >>> Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Home")
+    Traceback (most recent call last):
+    ...
+    tmlib.errors.BadValue: pose='Home', but the port teachmover://sim?timescale=0&pose=Cal+Pt \
+stands the simulated arm at 'Cal Pt': give the pose once, in the URL
     """
 
     def __init__(
-        self, port=None, *, pose="Home", speed=DEFAULT_SPEED, timeout=2.0, trust_cache=False
+        self, port=None, *, pose=None, speed=DEFAULT_SPEED, timeout=2.0, trust_cache=False
     ):
+        self._url_pose = _url_pose(port)
+        if self._url_pose is not None and pose is not None:
+            same = np.array_equal(
+                kinematics.named_pose_steps(pose), kinematics.named_pose_steps(self._url_pose)
+            )
+            if not same:
+                raise BadValue(
+                    f"pose={pose!r}, but the port {port} stands the simulated arm at "
+                    f"{self._url_pose!r}: give the pose once, in the URL"
+                )
+        pose = self._url_pose or pose or "Home"  # the URL's name is the one the arm knows
         self._origin = kinematics.named_pose_steps(pose)
         if port is None:  # the simulated arm, standing where the client is told it stands
             port = SIM_URL if pose == "Home" else f"{SIM_URL}?pose={urllib.parse.quote(pose)}"
+            self._url_pose = pose
         self.port_name = str(port)
         self._pose = pose
         self.speed = speed
@@ -187,8 +234,10 @@ class Teachmover:
                 f"cannot open {self.port_name}: {e} (python -m serial.tools.list_ports lists "
                 f"the serial ports; Teachmover(None) is the simulated arm)"
             ) from None
-        #: The ``tmlib.sim.Simulator`` behind the port, or None on a real arm.
+        #: The ``tmlib.sim.Simulator`` behind the port, or None on a real arm: for
+        #: teaching the simulator itself; jobs use the seam (``clock``, the instruments).
         self.simulator = getattr(self._port, "simulator", None)
+        self._seam()
         self.registers = (0,) * 6
         try:
             self.read()
@@ -232,9 +281,43 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         except _LINE_ERRORS as e:
             raise PortError(f"cannot open {self.port_name} again: {e}") from None
         self.simulator = getattr(self._port, "simulator", None)
+        self._seam()
+        if self._url_pose is not None:  # a simulated arm starts afresh where its URL says
+            self._origin, self._pose = kinematics.named_pose_steps(self._url_pose), self._url_pose
         self._gone, self._owed, self._buf = None, [], bytearray()
         self._unknown = "the port was reopened"
         self.read()
+
+    def _seam(self) -> None:
+        """The clock and instruments the port brings; the rest are ``Absent``."""
+        found = instruments_of(self._port)
+        #: The arm's clock: ``now()`` in seconds (the simulator's model time; on a real
+        #: arm the monotonic wall clock), ``timescale`` wall seconds per arm second.
+        self.clock = found["clock"]
+        #: The pen's record on the paper (``strokes``, ``clear()``), or ``Absent``.
+        self.ink = found["ink"]
+        #: The microphone (``last_recording()`` of the last motion, at ``fs``), or ``Absent``.
+        self.microphone = found["microphone"]
+        #: Where the motors truly are (``true_steps``: lost steps show), or ``Absent``.
+        self.motors = found["motors"]
+        #: Blocks on the table (``place(width, x, y)``, ``all``), or ``Absent``.
+        self.blocks = found["blocks"]
+        #: The Teach Control's keys (``press``) and the hands (``set_by_hand``), or ``Absent``.
+        self.teach_control = found["teach_control"]
+
+    def press_stop(self) -> bool:
+        """Press the STOP key from the host, if this arm lets it: True if the move in
+        progress ends now (reply 2), False if only the arm's own key can do that (a real
+        arm: a job then stops after the move in progress).
+
+        >>> with Teachmover("teachmover://sim?timescale=0") as arm:
+        ...     arm.press_stop()
+        True
+        """
+        if not self.teach_control:
+            return False
+        self.teach_control.press("STOP")
+        return True
 
     def __enter__(self) -> Teachmover:
         return self
@@ -256,7 +339,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         return self._unknown is None and self._gone is None
 
     def _scale(self) -> float:
-        return 1.0 if self.simulator is None else self.simulator.timescale
+        return self.clock.timescale
 
     def _deadline(self, line: str, seconds: float, reply_chars: int) -> float:
         """Wall seconds to wait for the reply to ``line``: its expected time, with slack."""
@@ -266,7 +349,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
     def _quiet(self) -> float:
         """Wall seconds of silence that end a reply of unknown length (and a settling wait)."""
         gap = 20 * protocol.wire_time(1 + self._delay) * self._scale()
-        return max(QUIET * min(1.0, self._scale()) if self.simulator else QUIET, gap)
+        return max(QUIET * min(1.0, self._scale()), gap)  # a real arm's timescale is 1
 
     def _lost(self, command: str, error: Exception):
         """The line failed under ``command``: from now on it is gone."""
@@ -513,7 +596,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
     def pose(self) -> str:
         """The named pose the registers were zeroed at.
 
-        >>> with Teachmover("teachmover://sim?timescale=0", pose="Cal Pt--") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--") as arm:
         ...     arm.pose, arm.registers, arm.cart_disp()[:3].round(2) + 0
         ('Cal Pt--', (0, 0, 0, 0, 0, 0), array([2., 0., 3.]))
         """
@@ -547,7 +630,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
     def steps(self) -> np.ndarray:
         """Half-steps from Home the registers say the motors are at (as ``cart_cmd`` counts).
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     arm.steps
         array([   0, -522, 1159,  384,  384, 1159])
         """
@@ -860,7 +943,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         one way (pitch), R opposite ways (roll); G the hand motor (the opening).
         ``step`` is the raw relative motor move.
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     arm.prel([0, 0, 0, 0, 0, 371])   # open the hand an inch
         ...     arm.prel([0, 0, -100, 0, 0, 0])  # the elbow key: the opening stays
         ...     arm.registers, round(float(arm.cart_disp()[5]), 3)
@@ -902,7 +985,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         As ``pabs``, a move whose joint path would dip into the table is split
         along the straight line, or refused.
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     arm.prel_cart([0, 0, 2, 0, 0, 0])
         ...     arm.cart_disp().round(2) + 0
         array([  5.,   0.,   2., -90.,   0.,   0.])
@@ -942,7 +1025,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         for the thesis' millimetres), then 32 more half-steps of closing for
         about a pound of grip force.
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pen=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pen=0&pose=Cal+Pt") as arm:
         ...     arm.prel_cart([0, 0, 0.5, 0, 0, 2])
         ...     arm.simulator.place_block(1.25, 5, 0)
         ...     round(arm.grip(), 3)
@@ -959,7 +1042,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
     def touching(self) -> bool:
         """True if the pen's touch sensor (input 1, active low) is closed.
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     arm.touching()                 # the pen rests on the paper, unpressed
         False
         """
@@ -972,7 +1055,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         ends on the paper with its spring just short of the switch. ``step`` is
         inches per move, ``max_travel`` the most it goes up or down looking.
 
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     arm.prel_cart([0, 0, 0.5, 0, 0, 0])
         ...     float(arm.approach()[2].round(2))
         -0.02

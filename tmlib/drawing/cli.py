@@ -280,14 +280,15 @@ def _draw(args) -> int:
             raise UserError(f"cannot write {args.html}: {e}") from None
     arm = _open_arm(args.port, args.pose, args.seed)  # a TmlibError if it cannot be opened
     with arm:
-        on_sim = arm.simulator is not None
         speed, controller = args.speed, None
         if speed == "fuzzy":
             from ..speed import MamdaniSpeedController
 
             speed, controller = None, MamdaniSpeedController()
         where = arm.port_name
-        if on_sim:
+        from ..client import SIM_URL
+
+        if args.port == SIM_PORT or args.port.startswith(SIM_URL):  # the port we were given
             where = f"the simulated arm ({f'seed {args.seed}' if args.port == SIM_PORT else where})"
         how_fast = "set stroke by stroke by the fuzzy controller" if controller else args.speed
         print(f"arm: {where}, reset at {args.pose}, speed {how_fast}")
@@ -312,8 +313,7 @@ def _draw(args) -> int:
         except KeyboardInterrupt:
             print(f"\ninterrupted after {job.done} of {job.total} moves", file=sys.stderr)
             return 130
-    fast = on_sim and arm.simulator.timescale == 0
-    _print_report(report, on_sim, fast, args.units)
+    _print_report(report, arm.clock, args.units)
     if args.html:
         _write_html(args.html, path, name, report.seconds)
         print(f"HTML written: {args.html}")
@@ -322,20 +322,20 @@ def _draw(args) -> int:
     return 0
 
 
-def _print_report(report, on_sim, fast, units):
+def _print_report(report, clock, units):
     from . import MM_PER_INCH
 
     def length(inches):
         return f"{inches * MM_PER_INCH:.3f} mm" if units == "mm" else f"{inches:.4f} in"
 
-    how = "modelled arm time" if on_sim else "wall clock"
-    if fast:
+    how = clock.name  # "modelled arm time" on the simulator, "wall clock" on a real arm
+    if clock.timescale == 0:
         how += ": the simulator ran as fast as it could"
     state = "stopped after" if report.stopped else "drew"
     print(
         f"{state} {report.done} of {report.total} moves; time taken: {report.seconds:.1f} s ({how})"
     )
-    if not on_sim:
+    if report.ink_deviation is None:  # the arm keeps no record of its ink
         print("worst ink deviation: not measured (a real arm; look at the paper)")
     elif math.isnan(report.ink_deviation):
         print("worst ink deviation: no ink on the paper (lost steps? try a lower --speed)")
@@ -348,7 +348,7 @@ def _print_report(report, on_sim, fast, units):
         )
     if len(set(report.speeds)) > 1:
         print(f"speed of each stroke: {', '.join(map(str, report.speeds))}")
-    if on_sim and report.lost_steps.any():
+    if report.lost_steps is not None and report.lost_steps.any():
         print(f"lost steps (true - registers): {report.lost_steps.tolist()}")
 
 

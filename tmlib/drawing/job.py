@@ -72,7 +72,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -347,10 +346,10 @@ class DrawingJob:
                     f"speed={speed!r} and a controller: the controller sets every stroke's "
                     "speed (the first is initial_speed=); give one or the other"
                 )
-            if microphone is None and arm.simulator is None:
+            if microphone is None and not arm.microphone:
                 raise BadValue(
-                    "a speed controller listens to the arm, and this arm has no simulator: "
-                    "pass microphone=, a callable microphone(perform) -> samples"
+                    "a speed controller listens to the arm, and this arm has no microphone "
+                    "(a real arm): pass microphone=, a callable microphone(perform) -> samples"
                 )
             if initial_speed is None:
                 self._speed = controller.initial_speed
@@ -378,9 +377,8 @@ class DrawingJob:
         self.next_move = 0
         self._halt = threading.Event()
         self._moves_sent, self._seconds, self._speeds = 0, 0.0, []
-        sim = arm.simulator
-        self._ink_from = None  # the first ink stroke of the picture (after the start moves)
-        ink = sim.ink if sim is not None else []
+        self._ink_own = []  # the ink strokes the picture's moves began (not the start's)
+        ink = arm.ink.strokes if arm.ink else []
         # ink the viewer has: (the last stroke, its points so far)
         self._shown = (len(ink) - 1, len(ink[-1])) if ink else (0, 0)
         self._from = None  # the registers the moves were made for
@@ -488,9 +486,7 @@ class DrawingJob:
         ``run``, it makes ``run`` return at once; ``resume`` forgets it.
         """
         self._halt.set()
-        sim = self.arm.simulator
-        if sim is not None:
-            sim.press("STOP")
+        self.arm.press_stop()  # False on a real arm: the job stops after the move in progress
 
     def resume(self) -> JobReport:
         """Carry on after a STOP: to the interrupted move's target, then the rest."""
@@ -501,16 +497,16 @@ class DrawingJob:
         """Send the moves from ``next_move`` on; returns the ``JobReport`` (never raises
         for a STOP). Other errors (a timeout, a refused target) propagate, with
         ``next_move`` at the move that failed."""
-        arm, sim = self.arm, self.arm.simulator
+        arm, clock = self.arm, self.arm.clock
         if self.next_move == 0 and tuple(int(v) for v in arm.steps) != self._from:
             self.moves = self._moves(arm.steps)  # the arm moved since the job was made
         elif not self.finished and self.next_move > 0:
             self._check_resume()
-        t0 = sim.model_time if sim is not None else time.monotonic()
+        t0 = clock.now()
         viewer, trail = self.viewer, getattr(self.viewer, "trail", None)
         if viewer is not None:
-            if sim is not None:
-                viewer.trail = False  # the simulator's ink is shown instead
+            if arm.ink:
+                viewer.trail = False  # the arm's ink is shown instead
             viewer.show_steps(arm.steps)
         self._report_progress()
         stopped = False
@@ -523,8 +519,8 @@ class DrawingJob:
                 viewer.stop_animation()  # the move STOP cut short: the view stops with it
                 viewer.show_steps(arm.steps)
         finally:
-            self._seconds += (sim.model_time if sim is not None else time.monotonic()) - t0
-            if viewer is not None and sim is not None:
+            self._seconds += clock.now() - t0
+            if viewer is not None and arm.ink:
                 viewer.trail = trail
         return self.report(stopped=stopped and not self.finished)
 
@@ -565,27 +561,29 @@ class DrawingJob:
         if self._halt.is_set():
             raise _Halt
         arm = self.arm
-        if not move.start and self._ink_from is None and arm.simulator is not None:
-            self._ink_from = len(arm.simulator.ink)
+        before = len(arm.ink.strokes) if arm.ink and not move.start else None
         self._moves_sent += 1
-        if move.kind == "approach":
-            arm.approach(speed=speed)
-        else:
-            self._animate(move.registers, speed)
-            arm.pabs(move.registers, speed=speed, fresh=False)  # as moved: no @READ between moves
+        try:
+            if move.kind == "approach":
+                arm.approach(speed=speed)
+            else:
+                self._animate(move.registers, speed)
+                arm.pabs(move.registers, speed=speed, fresh=False)  # as moved: no @READ between
+        finally:  # a move STOP cut short drew too
+            if before is not None:
+                self._ink_own += range(before, len(arm.ink.strokes))
         self.next_move += 1
         self._show()
         self._report_progress()
 
     def _animate(self, target, speed):
         """Start the viewer's animation of the move to ``target`` as the move starts."""
-        viewer, sim = self.viewer, self.arm.simulator
+        viewer = self.viewer
         if viewer is None or not hasattr(viewer, "animate_move"):
             return
         steps = np.asarray(target) - self.arm.steps
         seconds = move_time(self.arm.speed if speed is None else speed, steps)
-        if sim is not None:
-            seconds *= sim.timescale  # wall seconds: none at all at timescale=0
+        seconds *= self.arm.clock.timescale  # wall seconds: none at all at timescale=0
         if seconds > 0:
             viewer.animate_move(target, seconds, start=self.arm.steps)  # from where it is
 
@@ -594,13 +592,13 @@ class DrawingJob:
             self.progress(self.done, self.total)
 
     def _show(self):
-        viewer, sim = self.viewer, self.arm.simulator
+        viewer, paper = self.viewer, self.arm.ink
         if viewer is None:
             return
         viewer.show_steps(self.arm.steps)
-        if sim is None:
+        if not paper:
             return
-        ink, (k0, n0) = sim.ink, self._shown
+        ink, (k0, n0) = paper.strokes, self._shown
         pieces = [s[max(n0 - 1, 0) :] if k == k0 else s for k, s in enumerate(ink) if k >= k0]
         pieces = [p for p in pieces if len(p) >= 2]
         if pieces:
@@ -612,24 +610,28 @@ class DrawingJob:
     # --- the report --------------------------------------------------------------------
 
     def ink(self) -> list[np.ndarray]:
-        """The simulator's ink of the picture: drawn after the start moves (a real arm: [])."""
-        sim = self.arm.simulator
-        if sim is None or self._ink_from is None:
+        """The arm's ink of the picture (``arm.ink``; a real arm: []): the strokes the
+        job's own moves began after its start moves. A mark where the pen rested at the
+        start, a FREE's dot where the hands set the pen down, a jog on the paper between
+        STOP and ``resume``: none of these is the picture's."""
+        if not self.arm.ink or not self._ink_own:
             return []
-        return sim.ink[self._ink_from :]
+        strokes = self.arm.ink.strokes
+        return [strokes[k] for k in sorted(set(self._ink_own)) if k < len(strokes)]
 
     def report(self, stopped=False) -> JobReport:
         """The report of the job so far (``run`` returns it too)."""
-        sim = self.arm.simulator
+        arm = self.arm
         dev = cov = gap = lost = None
-        if sim is not None:
+        if arm.ink:
             ink = _polylines(self.ink(), "ink stroke")
             strokes = self.plan.strokes
             dev = ink_deviation(ink, strokes)
             w, far = _picture_to_ink(ink, strokes)
             cov = round(float(w[far <= self.within].sum() / w.sum()), 12)
             gap = round(float(far.max()), 12)
-            lost = sim.true_steps - self.arm.steps
+        if arm.motors:
+            lost = arm.motors.true_steps - arm.steps
         return JobReport(
             moves_sent=self._moves_sent,
             done=self.done,

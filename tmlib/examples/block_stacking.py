@@ -95,16 +95,16 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     port = argv[0] if argv else SIM_PORT
     with Teachmover(port, pose="Cal Pt--", speed=230) as arm:
-        if arm.simulator is not None:
+        if arm.blocks:  # the simulated table: put the blocks out (a real one has them)
             for width, (x, y) in zip(SIM_WIDTHS, PLACES, strict=True):
-                arm.simulator.place_block(width, x, y)
+                arm.blocks.place(width, x, y)
         try:
             widths = stack_blocks(arm)
         except Stopped as e:
             print(f"stopped: {e}")
             return None
-        if arm.simulator is not None:
-            for b in arm.simulator.blocks:
+        if arm.blocks:
+            for b in arm.blocks.all:
                 print(f"block {b.width:.2f} in at ({b.x:.2f}, {b.y:.2f}), bottom {b.z:.2f} in")
         return widths
 

@@ -24,17 +24,25 @@ log = logging.getLogger("tmlib.kiosk")
 
 def open_arm(port: str = SIM_PORT, pose: str = "Cal Pt--", timescale: float = 1.0):
     """The Teachmover on ``port``: "sim" (the simulator, in real time with
-    ``timescale`` 1, standing at ``pose``), a simulator URL, or a serial device.
+    ``timescale`` 1, standing at ``pose``), a simulator URL (standing at
+    ``pose`` unless it names its own), or a serial device (reset at ``pose``).
 
     >>> with open_arm(timescale=0) as arm:
-    ...     arm.simulator is not None, arm.cart_disp().round(2)[:3] + 0
-    (True, array([2., 0., 3.]))
+    ...     arm.port_name, arm.pose, arm.cart_disp().round(2)[:3] + 0
+    ('teachmover://sim?timescale=0&pose=Cal+Pt--', 'Cal Pt--', array([2., 0., 3.]))
+    >>> with open_arm("teachmover://sim?timescale=0") as arm:
+    ...     arm.port_name
+    'teachmover://sim?timescale=0&pose=Cal+Pt--'
     """
     from ..client import SIM_URL, Teachmover
 
     if port == SIM_PORT:
         query = urllib.parse.urlencode({"timescale": timescale, "pose": pose})
         port = f"{SIM_URL}?{query}"
+    elif port.startswith(SIM_URL):  # the URL's own pose is the arm's; else it stands at pose
+        if "pose" not in urllib.parse.parse_qs(urllib.parse.urlsplit(port).query):
+            port += ("&" if "?" in port else "?") + urllib.parse.urlencode({"pose": pose})
+        return Teachmover(port)
     return Teachmover(port, pose=pose)
 
 

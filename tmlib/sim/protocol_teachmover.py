@@ -13,7 +13,9 @@ possible), ``seed`` of every random draw, ``lost_steps`` and ``pen`` 0 or 1,
 ``physics``: by torque, ``tmlib.sim.world.physics_lost_steps``),
 ``pose`` the named pose the arm stands at on power-on (``Home``, ``Cal Pt``,
 ``Cal Pt--``; ``+`` or ``%20`` for the space), ``baud`` the rate its switches
-are set to. The port's ``simulator`` attribute is the ``Simulator``.
+are set to. The port's ``simulator`` attribute is the ``Simulator``; its
+``instruments()`` the clock, ink, microphone and the rest that
+``tmlib.Teachmover`` offers jobs (``tmlib.instruments``).
 
 >>> import serial, tmlib.sim
 >>> port = serial.serial_for_url("teachmover://sim?timescale=0&pose=Cal+Pt", timeout=1)
@@ -28,6 +30,7 @@ import urllib.parse
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_bytes
 
+from .instruments import for_simulator
 from .simulator import Simulator
 
 SCHEME = "teachmover"
@@ -92,6 +95,12 @@ class Serial(SerialBase):
     def close(self):
         self.is_open = False
         super().close()
+
+    def instruments(self) -> dict:
+        """The simulator's clock and instruments, for ``tmlib.Teachmover``'s seam
+        (``tmlib.sim.instruments``)."""
+        self._check_open()
+        return for_simulator(self.simulator)
 
     def _reconfigure_port(self):
         if self.simulator is not None and self._baudrate != self.simulator.baud:

@@ -173,8 +173,9 @@ def check_job(job) -> np.ndarray:
 class Run:
     """One run: its speed, what was heard, how long it took, what was lost, what comes next.
 
-    ``seconds`` is modelled arm time (None on a real arm: then use a stopwatch);
-    ``lost`` the half-steps each motor failed to make (None on a real arm);
+    ``seconds`` is the arm's time (``arm.clock``: modelled on the simulator, the
+    wall clock on a real arm); ``lost`` the half-steps each motor failed to make
+    (None on an arm without ``motors`` to tell, a real one);
     ``feature`` what the controller heard in ``signal`` (its ``feature``: the RMS,
     or the roughness) and ``next_speed`` the speed it chose for the next run
     (both None when the run had no controller).
@@ -215,12 +216,13 @@ def run_listen_adjust(
     ``moves`` sends the run's moves at ``speed``, one move per step of its
     iterator (a generator that calls ``arm.pabs`` and yields, say). The
     ``microphone`` (default ``SimulatorMicrophone()``) is called with
-    ``perform``, which goes through the moves and returns the simulator's
-    recording of each (an empty list on a real arm); it must call it exactly
-    once and return a 1-D signal of at least 2 samples at ``fs``. On the
-    simulator the run's modelled time is the model clock's advance, and the
-    lost half-steps are, for every move, the steps counted minus the steps
-    made. With a ``controller``, the ``Run`` has the run's ``feature`` and the
+    ``perform``, which goes through the moves and returns ``arm.microphone``'s
+    recording of each (an empty list on a real arm, which has none); it must
+    call it exactly once and return a 1-D signal of at least 2 samples at
+    ``fs``. The run's time is the advance of ``arm.clock`` (model time on the
+    simulator), and where ``arm.motors`` tells the true positions, the lost
+    half-steps are, for every move, the steps counted minus the steps made.
+    With a ``controller``, the ``Run`` has the run's ``feature`` and the
     controller's ``next_speed``. ``closed_loop`` runs its job through this,
     and ``tmlib.drawing.DrawingJob`` each stroke of a picture.
 
@@ -238,8 +240,8 @@ def run_listen_adjust(
         raise BadType(f"microphone must be a callable microphone(perform), got {microphone!r}")
     if controller is not None and not isinstance(controller, SpeedController):
         raise BadType(f"controller must be one of tmlib.speed's controllers, got {controller!r}")
-    sim = arm.simulator
-    lost = np.zeros(6, dtype=np.int64) if sim is not None else None
+    motors, ears = arm.motors, arm.microphone  # a real arm has neither: Absent, false
+    lost = np.zeros(6, dtype=np.int64) if motors else None
     recordings = []
     moved = []
 
@@ -249,20 +251,21 @@ def run_listen_adjust(
         moved.append(True)
         each = iter(moves)
         while True:
-            if sim is not None:
-                counted, made = arm.steps, sim.true_steps
+            if motors:
+                counted, made = arm.steps, motors.true_steps
             if next(each, _DONE) is _DONE:
                 break
-            if sim is not None:
-                lost[:] += np.abs(arm.steps - counted) - np.abs(sim.true_steps - made)
-                recordings.append(sim.last_audio)
+            if motors:
+                lost[:] += np.abs(arm.steps - counted) - np.abs(motors.true_steps - made)
+            if ears:
+                recordings.append(ears.last_recording())
         return list(recordings)
 
-    t0 = sim.model_time if sim is not None else None
+    t0 = arm.clock.now()
     signal = np.asarray(microphone(perform), dtype=float)
     if not moved:
         raise RuntimeError("the microphone never called perform(): the arm did not run the job")
-    seconds = None if sim is None else sim.model_time - t0
+    seconds = arm.clock.now() - t0
     if signal.ndim != 1 or signal.size < 2:
         raise ValueError(
             f"the microphone must return a 1-D signal of at least 2 samples, got {signal.shape}"
@@ -305,11 +308,12 @@ class LoopResult:
     ``speeds[i]`` is run i's speed and ``next_speeds[i]`` the speed the
     controller chose after hearing it (so ``speeds[i + 1] == next_speeds[i]``);
     ``rms`` the runs' audio RMS and ``features`` what the controller looked at
-    (the RMS, or the FFT controller's roughness); ``seconds`` modelled time;
-    ``lost`` half-steps lost; ``drift`` the true motor positions minus the
-    registers at the end (six numbers); ``envelopes`` each run's ``running_rms``;
-    ``ink`` the simulated pen's strokes. The timing and step fields are None on
-    a real arm.
+    (the RMS, or the FFT controller's roughness); ``seconds`` the arm's time
+    (``arm.clock``); ``lost`` half-steps lost; ``drift`` the true motor
+    positions minus the registers at the end (six numbers); ``envelopes`` each
+    run's ``running_rms``; ``ink`` the pen's strokes (``arm.ink``). ``lost`` and
+    ``drift`` are None, and ``ink`` empty, on a real arm (no ``motors``, no
+    ``ink`` to read).
     """
 
     controller: str
@@ -331,7 +335,7 @@ class LoopResult:
 
     @property
     def total_seconds(self) -> float | None:
-        """Modelled time of the whole job, all runs."""
+        """The arm's time of the whole job, all runs."""
         return None if self.seconds is None else float(sum(self.seconds))
 
     @property
@@ -410,8 +414,8 @@ def closed_loop(
 def _loop(controller, runs, targets, arm, microphone, speed, fs, seed):
     if not np.array_equal(arm.steps, targets[-1]):
         arm.pabs(targets[-1], speed=SETUP_SPEED)
-    sim = arm.simulator
-    strokes_before = len(sim.ink) if sim is not None else 0
+    paper, motors = arm.ink, arm.motors  # Absent (false) on a real arm
+    strokes_before = len(paper.strokes) if paper else 0
     speeds, after, levels, features, seconds, lost, envelopes = [], [], [], [], [], [], []
     for _ in range(runs):
         moves = _pabs_each(arm, targets, speed)
@@ -425,19 +429,18 @@ def _loop(controller, runs, targets, arm, microphone, speed, fs, seed):
         lost.append(None if run.lost is None else int(run.lost.sum()))
         envelopes.append(running_rms(run.signal, fs=fs))
         speed = chosen
-    on_sim = sim is not None
-    drift = tuple(int(d) for d in sim.true_steps - arm.steps) if on_sim else None
+    drift = tuple(int(d) for d in motors.true_steps - arm.steps) if motors else None
     return LoopResult(
         controller=controller.name,
         speeds=tuple(speeds),
         next_speeds=tuple(after),
         rms=tuple(levels),
         features=tuple(features),
-        seconds=tuple(seconds) if on_sim else None,
-        lost=tuple(lost) if on_sim else None,
+        seconds=tuple(seconds),
+        lost=tuple(lost) if motors else None,
         drift=drift,
         envelopes=tuple(envelopes),
-        ink=tuple(sim.ink[strokes_before:]) if on_sim else (),
+        ink=tuple(paper.strokes[strokes_before:]) if paper else (),
         seed=seed,
     )
 
