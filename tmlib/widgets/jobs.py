@@ -271,18 +271,17 @@ class JobRunner:
             from ..protocol import move_time
 
             seconds = move_time(speed, np.asarray(target) - self.arm.steps)
-            sim = self.arm.simulator
-            seconds *= 1.0 if sim is None else sim.timescale
+            seconds *= self.arm.clock.timescale  # wall seconds per arm second
             viewer.animate_move(target, seconds, start=self.arm.steps)
         planner.start()
-        sim = self.arm.simulator
-        t0 = sim.model_time if sim is not None else time.monotonic()
+        clock = self.arm.clock  # the simulator's model time, a real arm's wall clock
+        t0 = clock.now()
         try:
             self.arm.pabs(target, speed=speed, fresh=False)  # the job plans from the registers
             self.lead_moves = 1
         except Stopped:
             self._stop_asked = True
-        self.lead_seconds = (sim.model_time if sim is not None else time.monotonic()) - t0
+        self.lead_seconds = clock.now() - t0
         if viewer is not None:
             viewer.show_steps(self.arm.steps)
 
