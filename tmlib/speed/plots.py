@@ -143,7 +143,7 @@ def plot_rms_history(results, names=None, threshold=BANG_BANG_THRESHOLD):
             axes.plot(t, envelope, color="0.7", lw=0.8)
             colour = "C3" if level > threshold else "C0"
             axes.hlines(level, start, end, color=colour, lw=2.5)
-            axes.text((start + end) / 2, 0.94 * top, f"{speed}", ha="center", va="top", fontsize=8)
+            axes.text((start + end) / 2, 0.94 * top, f"{speed}", ha="center", va="top")
             if i:
                 axes.axvline(start, color="0.85", lw=0.8)
             start = end
@@ -171,7 +171,7 @@ def plot_comparison(comparison):
     if any(r.total_seconds is None for r in results):
         raise ValueError("plot_comparison needs results from the simulator (times and lost steps)")
     names = [r.controller for r in results]
-    figure = Figure(figsize=(9, 3.2), layout="constrained")
+    figure = Figure(figsize=(8, 3.2), layout="constrained")
     time_axes, lost_axes = figure.subplots(1, 2, sharey=True)
     y = np.arange(len(results))
     colours = [f"C{i}" for i in range(len(results))]
@@ -194,7 +194,6 @@ def plot_comparison(comparison):
                 xytext=(3, 0),
                 textcoords="offset points",
                 va="center",
-                fontsize=8,
             )
     return figure
 
@@ -214,7 +213,8 @@ def plot_drawings(comparison, names=None):
     from matplotlib.figure import Figure
 
     results = _results(comparison, names)
-    figure = Figure(figsize=(2.4 * len(results), 2.6), layout="constrained")
+    # at most 8 in wide: a notebook in JupyterLab shows it at its own size (its text legible)
+    figure = Figure(figsize=(min(8.0, 2.4 * len(results)), 2.6), layout="constrained")
     axes_list = figure.subplots(1, len(results), squeeze=False, sharex=True, sharey=True)[0]
     for axes, r in zip(axes_list, results, strict=True):
         for stroke in r.ink:
