@@ -141,14 +141,12 @@ def stop_arm(arm, wait: float = 10.0) -> str:
     job = running_job(arm)
     if job is not None:
         job.stop()
-    sim = arm.simulator
-    if sim is not None:
-        sim.press("STOP")
+    at_once = arm.press_stop()  # False on a real arm: only its own STOP key ends a move
     if job is None:
         return "STOP: nothing was moving"
     if hasattr(job, "wait"):
         job.wait(timeout=wait)
-    if sim is None:
+    if not at_once:
         return (
             "STOP: the job stops after the move in progress (the Teach Control's STOP ends it now)"
         )
@@ -298,21 +296,25 @@ class PendantModel:
         only warns; ``confirm=True`` (or a second press) does it. The
         simulator's firmware zeroes its registers and notes the motors are off,
         but its arm does not fall (it models no gravity): here FREE also stands
-        the simulated arm at ``at``, as the student's hands would.
+        the simulated arm at ``at``, as the student's hands would
+        (``arm.teach_control.set_by_hand``), and says so. At Cal Pt its pen
+        lands on the paper and leaves a dot, which no drawing job counts as
+        its picture's ink (``DrawingJob.ink``).
 
         >>> from tmlib.client import Teachmover
         >>> with Teachmover("teachmover://sim?timescale=0") as arm:
-        ...     PendantModel(arm).free("Cal Pt")
+        ...     print(PendantModel(arm).free("Cal Pt"))
         ...     arm.cart_disp()[:3].round(2) + 0
-        'FREE: motors off; the simulated arm is set by hand at Cal Pt'
+        FREE: motors off, registers zeroed, and the simulated arm moved to Cal Pt, where its pen
+        left a dot that drawing reports leave out
         array([5., 0., 0.])
         """
         named_pose_steps(at)  # checks the name
         busy = self._busy()
         if busy:
             return self._say(f"FREE: refused, {busy}", failed=True)
-        sim = self.arm.simulator
-        if sim is None and not (confirm or self._free_armed):
+        hands = self.arm.teach_control  # Absent on a real arm: only real hands can move it
+        if not hands and not (confirm or self._free_armed):
             self._free_armed = True
             return self._say(
                 "FREE turns the motors off and the arm falls under its own weight: hold it, "
@@ -323,10 +325,11 @@ class PendantModel:
 
         def release():
             self.arm.reset(at)
-            if sim is not None:
-                with sim.lock:  # the student's hands: the arm now stands at `at`
-                    sim.world.motors = named_pose_steps(at).copy()
-                return f"FREE: motors off; the simulated arm is set by hand at {at}"
+            if hands:  # the student's hands: the simulated arm now stands at `at`
+                text = f"FREE: motors off, registers zeroed, and the simulated arm moved to {at}"
+                if hands.set_by_hand(at):
+                    text += ", where its pen left a dot that drawing reports leave out"
+                return text
             return f"FREE: motors off; set the arm by hand at {at} before the next move"
 
         return self._act("FREE", release)
