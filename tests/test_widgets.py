@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 from tmlib import Teachmover, cart_disp, joints, kinematics
 from tmlib.drawing import LETTER, MENU, SHAPES, Sheet, parse_points, place, plan_drawing
+from tmlib.drawing.job import DrawingJob
 from tmlib.drawing.strokes import resample
 from tmlib.sim import Simulator
 from tmlib.sim.pty import PtyServer
@@ -401,13 +402,57 @@ def test_free_on_the_simulator_turns_the_motors_off_and_sets_the_arm_at_cal_pt()
         pendant.press("B+")
         text = pendant.press("FREE")
         sim = arm.simulator
-        assert text == "FREE: motors off; the simulated arm is set by hand at Cal Pt"
+        assert text == (
+            "FREE: motors off, registers zeroed, and the simulated arm moved to Cal Pt, "
+            "where its pen left a dot that drawing reports leave out"
+        )
         assert sim.firmware.motor_current is False and sim.registers == [0] * 6
+        [dot] = arm.ink.strokes  # the pen landed on the paper at Cal Pt: one point
+        assert dot.shape == (1, 2) and np.allclose(dot[0], [5, 0], atol=0.01)
         assert arm.pose == "Cal Pt"
         assert np.allclose(arm.cart_disp(), [5, 0, 0, -90, 0, 0], atol=0.012)
         assert np.allclose(sim.world.pose(), arm.cart_disp())
         assert pendant.press("S+").startswith("S+: moved")  # the motors come on again
         assert sim.firmware.motor_current is True
+
+
+def test_free_says_when_the_pen_lands_in_the_air():
+    with Teachmover(SIM) as arm:
+        text = TeachPendant(arm, free_at="Cal Pt--").press("FREE")
+        assert text == (
+            "FREE: motors off, registers zeroed, and the simulated arm moved to Cal Pt--"
+        )
+        assert arm.ink.strokes == []  # Cal Pt-- holds the pen 3 in above the paper
+
+
+def test_free_between_stop_and_resume_keeps_its_dot_out_of_the_report():
+    # The student stops the house before its last stroke, presses FREE (the arm is
+    # set at Cal Pt, the pen on the paper) and resumes: the job goes up from there.
+    plan = plan_drawing(place(SHAPES["house"], size=3, center=(8, 0)))
+    with Teachmover(SIM) as arm:
+        job = None
+
+        def stop_before_the_last_stroke(done, total):
+            if job.moves[done].kind == "travel" and job.moves[done].stroke == 2:
+                job.progress = None
+                job.stop()
+
+        job = DrawingJob(arm, plan, progress=stop_before_the_last_stroke)
+        assert job.run().stopped
+        pendant = TeachPendant(arm)
+        assert "left a dot" in pendant.press("FREE")
+        report = job.resume()
+        assert job.finished and not report.stopped
+        assert report.ink_deviation <= report.within  # the dot 1.5 in away is not counted
+        assert report.ink_coverage == 1.0
+        assert report.ink_gap <= report.within
+        dots = [s for s in arm.ink.strokes if np.allclose(s[0], [5, 0], atol=0.01)]
+        assert len(dots) == 1  # it is on the paper, all the same
+        assert not any(np.allclose(s[0], [5, 0], atol=0.01) for s in job.ink())
+        # a fresh job after another FREE leaves it out too
+        pendant.press("FREE")
+        again = DrawingJob(arm, plan).run()
+        assert again.ink_deviation <= again.within and again.ink_coverage == 1.0
 
 
 @contextlib.contextmanager
