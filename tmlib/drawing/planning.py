@@ -673,8 +673,9 @@ def plot_plan(plan: Plan, ax=None, sheet=LETTER):
     """Plot a plan on the table as seen from behind the arm. Returns the axes.
 
     The pen's path on the paper is drawn solid (a stroke of one point as a
-    black dot), the travel in the air dashed, and the waypoints of the drawing
-    as red dots; the vertical axis is x (away
+    black dot), the travel in the air dashed (colour C0), and the waypoints of
+    the drawing as dots (colour C1); the colours are the style's own (the
+    course's is colour-blind-safe), and the vertical axis is x (away
     from the base) and the horizontal y, growing to the left, so the picture
     is upright. The sheet's outline and the base (a circle at the origin) are
     drawn too.
@@ -697,10 +698,10 @@ def plot_plan(plan: Plan, ax=None, sheet=LETTER):
         if move.pen_down:
             ax.plot(pts[:, 1], pts[:, 0], color="k", lw=1.5)
         elif move.kind == "travel":
-            ax.plot(pts[:, 1], pts[:, 0], color="tab:blue", lw=0.8, ls="--")
+            ax.plot(pts[:, 1], pts[:, 0], color="C0", lw=0.8, ls="--")
     down = np.array([pts[-1] for m, pts in zip(plan.moves, trace, strict=True) if m.pen_down])
     if len(down):
-        ax.plot(down[:, 1], down[:, 0], "o", color="tab:red", ms=2.5)
+        ax.plot(down[:, 1], down[:, 0], "o", color="C1", ms=2.5)
     dots = np.array([s[0] for s in plan.strokes if len(s) == 1])
     if len(dots):
         ax.plot(dots[:, 1], dots[:, 0], "o", color="k", ms=4)
