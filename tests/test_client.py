@@ -397,3 +397,42 @@ def test_replies_nobody_asked_for_are_dropped_before_the_next_command():
         assert arm.registers == (40, 0, 0, 0, 0, 0) == tuple(arm.simulator.registers)
         assert [reply for _, reply in arm.late_replies] == ["1", "1", "30,0,0,0,0,0,254"]
         assert arm.position_known
+
+
+# --- the pose of a simulator URL is the client's ---------------------------------------------
+
+
+def test_a_simulator_urls_pose_is_the_clients():
+    with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--") as arm:
+        assert arm.pose == "Cal Pt--" and arm.registers == (0,) * 6
+        assert np.allclose(arm.cart_disp(), kinematics.cart_disp(arm.simulator.true_steps))
+        assert np.allclose(arm.cart_disp()[:3], [2, 0, 3], atol=0.01)
+    with Teachmover("teachmover://sim?timescale=0&pose=Cal%20Pt", pose="Cal Pt") as arm:
+        assert arm.pose == "Cal Pt"  # given twice, the same: still fine
+    with Teachmover("teachmover://sim?timescale=0") as arm:
+        assert arm.pose == "Home"
+
+
+def test_a_pose_that_disagrees_with_the_url_is_refused_before_the_port_opens():
+    url = "teachmover://sim?timescale=0&pose=Cal+Pt"
+    with pytest.raises(ValueError) as caught:
+        Teachmover(url, pose="Cal Pt--")
+    assert str(caught.value) == (
+        f"pose='Cal Pt--', but the port {url} stands the simulated arm at 'Cal Pt': "
+        "give the pose once, in the URL"
+    )
+    with pytest.raises(ValueError, match="pose='Cal Pt', .* at 'Home'"):
+        Teachmover("teachmover://sim?timescale=0", pose="Cal Pt")  # no pose: Home
+
+
+def test_a_reopened_simulator_stands_where_its_url_says_again():
+    with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
+        arm.reset("Home")  # told, wrongly, that it stands at Home now
+        arm.reopen()  # the simulated arm starts afresh, at the URL's Cal Pt
+        assert arm.pose == "Cal Pt"
+        assert np.allclose(arm.cart_disp()[:3], [5, 0, 0], atol=0.01)
+
+
+def test_a_pose_on_a_real_port_is_still_the_clients():
+    with arm_on_pty(pose="Cal Pt") as (arm, sim):
+        assert arm.pose == "Cal Pt" and np.allclose(arm.cart_disp()[:3], [5, 0, 0], atol=0.01)

@@ -1027,7 +1027,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
 
         >>> with Teachmover("teachmover://sim?timescale=0&pen=0&pose=Cal+Pt") as arm:
         ...     arm.prel_cart([0, 0, 0.5, 0, 0, 2])
-        ...     arm.simulator.place_block(1.25, 5, 0)
+        ...     arm.blocks.place(1.25, 5, 0)       # the simulator's table (a real arm: by hand)
         ...     round(arm.grip(), 3)
         Block(width=1.25, x=5.0, y=0.0, z=0.0)
         1.248
