@@ -53,6 +53,13 @@ give the answer away); ``reveal=True`` shows it. A check cell may end with
 hidden checks between ``### BEGIN HIDDEN CHECKS`` and ``### END HIDDEN CHECKS``:
 the release replaces them with ``ex.hidden()``, and only the grader runs them.
 
+In a Jupyter kernel the verdict is shown in colour (a green ✓, a red ✗, each
+with the word "passed" or "failed" for a screen reader), with the text above as
+its plain-text form. A check that finds the student's function or variable
+older than the text of the cell that defines it (the cell was edited, and saved,
+but not run again) says "re-run the cell that defines `joint_angle`" instead of
+grading the old version; a name no cell has run yet says which cell to run.
+
 When the environment variable ``TMLIB_COURSE_SCORES`` names a file (the grader
 sets it for checks that ask nothing, which still score in the student's
 kernel), every finished exercise appends one JSON line to it:
@@ -61,10 +68,14 @@ kernel), every finished exercise appends one JSON line to it:
 
 from __future__ import annotations
 
+import ast
 import contextlib
+import html
 import json
+import linecache
 import os
 import sys
+import time
 import traceback
 
 import numpy as np
@@ -83,6 +94,10 @@ _asker = None
 _finished: list | None = None
 #: Every exercise finished in this process, as the lines of the scores file.
 _records: list[dict] = []
+#: When this module was loaded: a saved notebook older than this says nothing of this kernel.
+_LOADED_AT = time.time()
+#: The saved notebook last read: (path, mtime, its code cells as (source, execution count)).
+_saved: tuple | None = None
 
 
 def recorded() -> list[dict]:
@@ -113,6 +128,14 @@ def grading(asker):
 
 class StudentError(Exception):
     """The student's code raised, in their kernel: the text says what and where."""
+
+
+class NotRun(BaseException):
+    """The name a check asks for is not what its cell now says: the text says which cell to run.
+
+    Not an ``Exception``, like ``Stopped``: a check's own ``except Exception``
+    around a question must not take it for something the student's code raised.
+    """
 
 
 class Stopped(KeyboardInterrupt):
@@ -354,23 +377,67 @@ class Exercise:
         """Points earned so far (never more than the exercise is worth)."""
         return round(min(sum(earned for _, earned, _, _ in self.lines), self.points), 6)
 
-    def verdict(self) -> str:
-        """The text the check cell prints."""
+    def _verdict_lines(self) -> tuple[str, list[tuple[bool | None, str]]]:
+        """The first line, and each line after it as (passed or None, the text after its mark)."""
         name = f"Exercise {self.id}" + (f" ({self.title})" if self.title else "")
         done = [line for line in self.lines if not line[3].endswith(_NOT_DONE)]
         status = ""
         if (self.note or "").startswith(_NOT_DONE) or (self.lines and not done):
             status = f" ({_NOT_DONE})"
-        out = [f"{name}: {_num(self.score)}/{_num(self.points)}{status}"]
-        for passed, earned, worth, text in self.lines:
-            mark = "✓" if passed else "✗"
-            out.append(f"  {mark} {_num(earned)}/{_num(worth)}  {text}")
+        head = f"{name}: {_num(self.score)}/{_num(self.points)}{status}"
+        rows = [
+            (passed, f"{_num(earned)}/{_num(worth)}  {text}")
+            for passed, earned, worth, text in self.lines
+        ]
         left = self.points - sum(worth for _, _, worth, _ in self.lines)
         if self.note:
-            out.append(f"  ✗ 0/{_num(left)}  {self.note}")
+            rows.append((False, f"0/{_num(left)}  {self.note}"))
         elif self.hidden_out and left > 0:
-            out.append(f"  · ?/{_num(left)}  hidden checks, which the grader runs")
-        return "\n".join(out)
+            rows.append((None, f"?/{_num(left)}  hidden checks, which the grader runs"))
+        return head, rows
+
+    def verdict(self) -> str:
+        """The text the check cell prints."""
+        head, rows = self._verdict_lines()
+        return "\n".join([head] + [f"  {_MARKS[passed][0]} {text}" for passed, text in rows])
+
+    def verdict_html(self) -> str:
+        """The verdict as a notebook shows it: each mark in colour, with a word for a screen reader.
+
+        >>> ex = Exercise("0.9", points=2)
+        >>> ex.equal(2, 2, msg="two")
+        >>> ex.equal(3, 4, msg="three")
+        >>> page = ex.verdict_html()
+        >>> page.splitlines()[0]
+        '<pre class="tm-verdict"><b>Exercise 0.9: 1/2</b>'
+        >>> mark, text = page.splitlines()[2].split("</span></span> ")
+        >>> for part in mark.split("<span")[1:3]:
+        ...     print(part)
+         style="color: var(--jp-error-color0, #b71c1c); font-weight: bold" title="failed">
+         aria-hidden="true">✗</span>
+        >>> text
+        '0/1  three is 3, not the right value</pre>'
+        """
+        head, rows = self._verdict_lines()
+        out = [f'<pre class="tm-verdict"><b>{html.escape(head)}</b>']
+        for passed, text in rows:
+            mark, word, colour = _MARKS[passed]
+            style = f"color: {colour}; font-weight: bold" if colour else "font-weight: bold"
+            out.append(
+                f'  <span style="{style}" title="{word}"><span aria-hidden="true">{mark}</span>'
+                f'<span style="{_SCREEN_READER_ONLY}">{word}</span></span> {html.escape(text)}'
+            )
+        return "\n".join(out) + "</pre>"
+
+    def _show(self):
+        """Print the verdict; in a Jupyter kernel, show it in colour with its text as plain form."""
+        shell = _kernel_shell() if _asker is None else None
+        if shell is None:
+            print(self.verdict())
+            return
+        from IPython.display import display
+
+        display({"text/plain": self.verdict(), "text/html": self.verdict_html()}, raw=True)
 
     def _record(self):
         line = {
@@ -402,6 +469,8 @@ class Exercise:
                 )
         elif issubclass(kind, NotImplementedError):
             self.note = f"{_NOT_DONE}: {error}" if str(error) else _NOT_DONE
+        elif issubclass(kind, NotRun):
+            self.note = str(error)
         elif issubclass(kind, StudentError):
             self.note = f"your code raised {error}"
         elif issubclass(kind, Stopped):
@@ -410,20 +479,156 @@ class Exercise:
             self.note = f"your code raised {kind.__name__}: {error}{where_raised(tb)}"
         else:  # KeyboardInterrupt (the grader's time limit, or the stop button), SystemExit
             self.note = f"stopped by {kind.__name__} before the checks finished"
-        print(self.verdict())
+        self._show()
         if _finished is not None:
             _finished.append(self)
         if _asker is None:
             self._record()
-        return kind is not None and issubclass(kind, Exception | Stopped)
+        return kind is not None and issubclass(kind, Exception | Stopped | NotRun)
+
+
+# (mark, the word a screen reader says, its colour): the theme's own colours in JupyterLab,
+# and where they are not defined, colours with at least 4.5:1 contrast on white.
+_MARKS = {
+    True: ("✓", "passed", "var(--jp-success-color0, #1b5e20)"),
+    False: ("✗", "failed", "var(--jp-error-color0, #b71c1c)"),
+    None: ("·", "not checked here", None),
+}
+# Read by a screen reader, not seen: a span one pixel wide, out of the text's flow.
+_SCREEN_READER_ONLY = (
+    "position: absolute; width: 1px; height: 1px; overflow: hidden; "
+    "clip: rect(0 0 0 0); white-space: nowrap"
+)
+
+
+def _kernel_shell():
+    """The IPython shell of the Jupyter kernel this runs in, or None (plain Python, a terminal)."""
+    ipython = sys.modules.get("IPython")  # not imported here: a plain script stays light
+    try:
+        shell = ipython.get_ipython() if ipython is not None else None
+    except Exception:
+        return None
+    return shell if getattr(shell, "kernel", None) is not None else None
 
 
 def _lookup(name: str, frame):
-    """The student's ``name``, as the check cell sees it (its globals, then builtins)."""
+    """The student's ``name``, as the check cell sees it (its globals, then builtins).
+
+    Raises ``NotRun`` when the cell that defines it has changed since it ran, or
+    names that cell when ``name`` is not defined at all.
+    """
     for scope in (frame.f_locals, frame.f_globals):
         if name in scope:
-            return scope[name]
+            value = scope[name]
+            stale = _safely(_stale, name, value)
+            if stale:
+                raise NotRun(stale)
+            return value
+    where = _safely(_defining_cell, name)
+    if where:
+        raise NotRun(f"`{name}` is not defined: run the cell that defines it ({where[0]})")
     raise NameError(f"name '{name}' is not defined (did its cell run?)")
+
+
+def _safely(find, *args):
+    """``find(*args)``, or None if it fails: a hint must never stop a check."""
+    try:
+        return find(*args)
+    except Exception:
+        return None
+
+
+def _saved_cells() -> list[tuple[str, int | None]]:
+    """The code cells of this kernel's notebook as last saved (source, execution count), or [].
+
+    Only a notebook saved since this kernel started says anything about it: the
+    execution counts in an older one are another kernel's.
+    """
+    global _saved
+    shell = _kernel_shell()
+    path = shell.user_ns.get("__session__") if shell is not None else None
+    if not isinstance(path, str) or not path.endswith(".ipynb"):
+        return []
+    mtime = os.stat(path).st_mtime
+    if mtime < _LOADED_AT:
+        return []
+    if _saved is None or _saved[:2] != (path, mtime):
+        with open(path, encoding="utf-8") as f:
+            cells = json.load(f).get("cells", [])
+        code = [
+            ("".join(c.get("source", "")), c.get("execution_count"))
+            for c in cells
+            if c.get("cell_type") == "code"
+        ]
+        _saved = (path, mtime, code)
+    return _saved[2]
+
+
+def _defines(source: str, name: str) -> bool:
+    """Does a cell of ``source`` define ``name`` at its top level (def, class or assignment)?
+
+    >>> _defines("def joint_angle(m, s):\\n    return s", "joint_angle")
+    True
+    >>> _defines("x = joint_angle(1, 2)", "joint_angle")
+    False
+    """
+    lines = ["#" + l if l.lstrip().startswith(("%", "!")) else l for l in source.splitlines()]
+    for node in ast.parse("\n".join(lines)).body:
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            if node.name == name:
+                return True
+        elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for target in targets:
+                if any(isinstance(n, ast.Name) and n.id == name for n in ast.walk(target)):
+                    return True
+    return False
+
+
+def _defining_cell(name: str) -> tuple[str, str, int | None] | None:
+    """(where, source, execution count) of the saved cell that last defined ``name``, or None."""
+    found = []
+    for k, (source, count) in enumerate(_saved_cells()):
+        with contextlib.suppress(SyntaxError, ValueError):
+            if _defines(source, name):
+                found.append((count or 0, k, source, count))
+    if not found:
+        return None
+    _, k, source, count = max(found)
+    first = next((line.strip() for line in source.splitlines() if line.strip()), "")
+    first = first if len(first) <= 40 else first[:37] + "..."
+    ran = f"last run as In [{count}]" if count else "which has not run"
+    return f"the cell that starts {first!r}, {ran}", source, count
+
+
+def _stale(name: str, value) -> str | None:
+    """What to say when ``name`` came from an older text of its cell than the notebook saved.
+
+    The saved cell that last defined ``name`` ran as In [n]; if what ran as In [n]
+    is not the cell's text now, the cell was edited after it ran. A function
+    must also have been made by In [n] (its code's source is that text), so a
+    function defined again in another cell is not mistaken for stale.
+    """
+    found = _defining_cell(name)
+    shell = _kernel_shell()
+    if found is None or shell is None or not found[2]:
+        return None
+    _, source, count = found
+    history = shell.history_manager
+    if count >= len(history.input_hist_raw):
+        return None  # a count this kernel has not reached: the file is another kernel's
+    ran = history.input_hist_raw[count]
+    if ran.rstrip() == source.rstrip():
+        return None
+    code = getattr(value, "__code__", None)
+    if code is not None:
+        made_by = "".join(linecache.getlines(code.co_filename))
+        if made_by.rstrip() != history.input_hist_parsed[count].rstrip():
+            return None
+    return (
+        f"re-run the cell that defines `{name}`: it was edited after it ran as In [{count}], "
+        f"so this check would test the old `{name}`"
+    )
 
 
 def _type_name(value) -> str:
