@@ -301,12 +301,23 @@ class Exercise:
         ...     ex.equal(299, 300, msg="the hand motor's move", hint="it follows the elbow")
         Exercise 0.6: 0/1
           ✗ 0/1  the hand motor's move is 299, not the right value: it follows the elbow
+
+        Ragged lists compare too (a list of lists of different lengths):
+
+        >>> with exercise("0.6", points=1) as ex:
+        ...     ex.equal([[1], [0, 1]], [[0], [0, 1]], msg="the closed inputs")
+        Exercise 0.6: 0/1
+          ✗ 0/1  the closed inputs is [[1], [0, 1]], expected [[0], [0, 1]]
         """
         if _is_not_done(actual):
             return self._add(False, points, f"{msg}: {_NOT_DONE}")
         if _same(actual, expected):
             return self._add(True, points, f"{msg} is right")
-        if np.ndim(expected) == 0 and not isinstance(expected, str) and not reveal:
+        try:
+            single = np.ndim(expected) == 0
+        except ValueError:  # a ragged list: numpy cannot tell its shape, and it is no number
+            single = False
+        if single and not isinstance(expected, str) and not reveal:
             text = f"{msg} is {_fmt(actual)}, not the right value"
         else:
             text = f"{msg} is {_fmt(actual)}, expected {_fmt(expected)}"
