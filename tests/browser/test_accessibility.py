@@ -2,16 +2,22 @@
 serious or critical.
 
 * the page ``tmlib draw --html`` writes (all of it is ours);
-* the widgets inside JupyterLab (the sketch pad, the teach pendant, the 3D view): the
+* the widgets inside JupyterLab (the sketch pad, the teach pendant, the 3D view with
+  its text alternative), at rest and with the keyboard drawing on the sheet: the
   scan is scoped to the output areas of the cells that show them, since JupyterLab's
   own chrome is not the course's to fix;
 * and, first, a page made to fail, so a silent engine cannot pass.
 
 meshcat's own control panel (dat.gui, ``.dg``: the scene tree's visibility
-checkboxes and an animation select, none labelled) is third-party code inside the
-3D view: the scans leave it out, and ``test_meshcats_own_panel_is_not_yet_labelled``
-records what axe finds in it (a strict expected failure: when the panel is fixed or
-hidden, it fails, and the exclusion goes).
+checkboxes and an animation select, none labelled, none reachable with the
+keyboard) is third-party code inside the 3D view. In the course's notebook views it
+is hidden (``NotebookWindow(controls=False)``, the default: the widgets are how a
+student drives the arm), so the widgets' scan takes in all of the output areas and
+checks that the panel is there but not shown. The page ``tmlib draw --html`` writes
+keeps it, as there it is the only way to replay the recording: that scan leaves it
+out, and ``test_meshcats_own_panel_is_not_yet_labelled`` records what axe finds in it
+(a strict expected failure: when the panel is labelled, it fails, and the exclusion
+goes).
 
 The kiosk page is scanned in ``test_kiosk.py``.
 """
@@ -61,7 +67,8 @@ def test_the_draw_commands_page(page, axe, tools, tmp_path, shots):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="meshcat's dat.gui panel has unlabelled checkboxes and an unnamed select",
+    reason="meshcat's dat.gui panel (kept in the static page, to replay the recording) "
+    "has unlabelled checkboxes and an unnamed select",
 )
 def test_meshcats_own_panel_is_not_yet_labelled(page, axe, tmp_path):
     from tmlib.viz import ArmView, RecordingWindow
@@ -122,7 +129,24 @@ def test_the_widgets_in_jupyterlab(page, lab, axe, tools, shots):
     page.locator('[data-tm="sketch-canvas"]').wait_for()
     page.locator(".tm-jog-B-plus").wait_for()
     tools.wait_for_webgl(page, outputs.first)
+    page.wait_for_function(  # the buttons get their names in the browser
+        "() => [...document.querySelectorAll('[data-tm=\"a11y\"]')]"
+        ".every((n) => Number(n.dataset.named) > 0)"
+    )
     shots(page, "widgets")
+    # meshcat's own panel is in each view, and hidden there.
+    panels = outputs.locator(MESHCAT_PANEL)
+    assert panels.count() == 2
+    assert not any(panels.nth(k).is_visible() for k in range(panels.count()))
     # Our elements only: the output areas of the two cells, not JupyterLab around them.
-    problems = axe(page, include=[".jp-Cell-outputArea"], exclude=[MESHCAT_PANEL])
+    problems = axe(page, include=[".jp-Cell-outputArea"])
+    assert problems == [], json.dumps(problems, indent=1)
+    # And with the keyboard drawing on the sheet: its cross said, the pen down.
+    page.locator(".tm-stop").first.focus()
+    page.keyboard.press("Tab")
+    page.keyboard.press("Space")
+    page.keyboard.press("Shift+ArrowRight")
+    page.locator('[data-tm="sketch-canvas"][data-pen="down"]').wait_for()
+    shots(page, "keyboard")
+    problems = axe(page, include=[".jp-Cell-outputArea"])
     assert problems == [], json.dumps(problems, indent=1)

@@ -33,12 +33,17 @@ __all__ = ["AccessibleNames", "FOCUS_CSS", "ROOT_CLASS"]
 ROOT_CLASS = "tm-a11y"
 #: The focus ring: keyboard focus only (``:focus-visible``), not a mouse click's.
 #: #0b57d0 is 6.6:1 against white; the white halo keeps it clear of a coloured button.
+#: A canvas as large as its cell gets its ring inside its edge, where nothing clips it.
 FOCUS_CSS = f"""
 .{ROOT_CLASS} button:focus-visible, .{ROOT_CLASS} select:focus-visible,
 .{ROOT_CLASS} input:focus-visible, .{ROOT_CLASS} [tabindex]:focus-visible {{
   outline: 3px solid #0b57d0 !important;
   outline-offset: 2px !important;
   box-shadow: 0 0 0 2px #ffffff !important;
+}}
+.{ROOT_CLASS} canvas[tabindex]:focus-visible {{
+  outline-offset: -3px !important;
+  box-shadow: none !important;
 }}
 """
 

@@ -39,9 +39,10 @@ CANVAS_ESM = r"""
 const STEP_IN = 0.1, BIG_STEP_IN = 1;  // inches a press of an arrow key moves the cross
 const MOVES = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
 let made = 0;  // views made on this page: each gets ids of its own
-// The keyboard's focus shows (3 px of blue, 6.6:1 on white), a mouse click's does not.
+// The keyboard's focus shows (3 px of blue, 6.6:1 on white), a mouse click's does not;
+// inside the canvas' edge, as a canvas as wide as its cell would have it clipped outside.
 const FOCUS =
-  ".tm-sketch-canvas:focus-visible { outline: 3px solid #0b57d0; outline-offset: 2px; }";
+  ".tm-sketch-canvas:focus-visible { outline: 3px solid #0b57d0; outline-offset: -3px; }";
 
 function style() {  // once per page
   if (document.getElementById("tm-sketch-style")) return;
@@ -79,7 +80,7 @@ function render({ model, el }) {
   status.dataset.tm = "sketch-status";
   status.setAttribute("aria-live", "polite");
   for (const line of [help, status]) {
-    line.style.cssText = "font: 12px/1.4 sans-serif; color: #333; max-width: 100%;";
+    line.style.cssText = "font: 12px/1.4 sans-serif; color: #333; margin-top: 4px;";
   }
   help.style.maxWidth = model.get("width") + "px";
   el.append(canvas, help, status);
