@@ -704,11 +704,12 @@ def test_server_sends_the_scene_to_tabs_old_and_new():
         async def later_tab():
             tab = await open_tab(server.url)
             await read_until_scene(tab, view.scene.commands())
-            # ... and nothing more: the scene was all there was.
-            with pytest.raises(asyncio.TimeoutError):
-                await asyncio.wait_for(tab.read_message(), 0.5)
+            # ... and nothing more: the scene was all there was, so the next messages are
+            # the next change's (a marker, where waiting for silence would guess a time).
+            view.show_pose([0.0, 0.3, -0.5, 0.2, 0.0, 0.5])
+            return [await asyncio.wait_for(tab.read_message(), 10) for _ in PART_NAMES]
 
-        asyncio.run(later_tab())
+        assert asyncio.run(later_tab()) == [c.data for c in record.commands[-len(PART_NAMES) :]]
 
 
 def test_server_stops_when_its_parent_dies():
