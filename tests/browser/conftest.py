@@ -507,7 +507,8 @@ def lab_server(tmp_path_factory):
         )
     server = Lab(f"http://127.0.0.1:{port}/", token, root, proc, log)
     try:
-        _wait_for_status(server, timeout=60)
+        # Its first start reads every extension: minutes on a loaded 2-core machine.
+        _wait_for_status(server, timeout=240)
     except BaseException:
         _stop(server)
         raise
