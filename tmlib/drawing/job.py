@@ -62,7 +62,7 @@ the start, then sends the rest.
 >>> from tmlib import Teachmover
 >>> from tmlib.drawing import SHAPES, place, plan_drawing
 >>> plan = plan_drawing(place(SHAPES["square"], size=2))
->>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--", pose="Cal Pt--") as arm:
+>>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--") as arm:
 ...     report = DrawingJob(arm, plan).run()
 >>> report
 <JobReport: 16 moves in 5.6 s; ink within 0.0096 in of the picture, 100% of it drawn>
@@ -300,7 +300,7 @@ class DrawingJob:
     >>> from tmlib import Teachmover
     >>> from tmlib.drawing import place, plan_drawing
     >>> plan = plan_drawing(place([[(0, 0), (1, 0)]], size=2))
-    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
     ...     job = DrawingJob(arm, plan, speed=200)
     ...     [m.kind for m in job.moves][:3], job.total
     ...     job.run().ink_coverage

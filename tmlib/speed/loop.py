@@ -406,7 +406,7 @@ def closed_loop(
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
             raise TypeError(f"seed must be a whole number, got {seed!r}")
         port = f"{SIM_URL}?timescale=0&seed={int(seed)}&lost_steps=1&pose={START_POSE}"
-        with Teachmover(port.replace(" ", "+"), pose=START_POSE) as sim_arm:
+        with Teachmover(port.replace(" ", "+")) as sim_arm:  # the URL says where it stands
             return _loop(controller, runs, targets, sim_arm, microphone, speed, fs, seed)
     return _loop(controller, runs, targets, arm, microphone, speed, fs, None)
 
