@@ -91,7 +91,7 @@ def main():
     print(f"  largest difference from the lambdified SymPy form {err_sympy:.1e} N m")
     prog = dynamics._fast(arm_data.DEFAULT)
     print(
-        f"  per configuration: sin and cos of 4 angles by 38 SIMD operations (_sincos),"
+        f"  per configuration: sin and cos of 4 angles by 36 SIMD operations (_sincos),"
         f" {prog.n_ops} ufunc calls over (N,) columns"
     )
     print("SymPy, each in a fresh interpreter (s):")

@@ -464,15 +464,48 @@ def _trig_polynomials(p):
     return out, (*[x for pair in zip(sn, cs, strict=True) for x in pair], *w, *a)
 
 
+def _horner(e, rank):
+    """e (a polynomial) with its most frequent variable factored out, recursively: x (P) + R.
+
+    A greedy multivariate Horner form: fewer multiplications than the sum of
+    monomials. ``rank`` maps each variable to (group, index): the lowest group
+    goes first, then the most frequent variable, ties to the lowest index, so the
+    form does not depend on the order SymPy happens to keep the terms in.
+
+    >>> import sympy
+    >>> x, y, z = sympy.symbols("x y z")
+    >>> _horner(x * y + x * z + 2 * y * z, {x: (0, 0), y: (0, 1), z: (0, 2)})
+    x*(y + z) + 2*y*z
+    """
+    import sympy
+
+    e = sympy.expand(e)
+    if not e.is_Add:
+        return e
+    count = {}
+    for term in e.args:
+        for x in term.free_symbols:
+            count[x] = count.get(x, 0) + 1
+    if not count or max(count.values()) < 2:
+        return e
+    x = min(count, key=lambda v: (rank[v][0], -count[v], rank[v][1]))
+    with_x = sympy.Add(*[t for t in e.args if t.has(x)])
+    rest = sympy.Add(*[t for t in e.args if not t.has(x)])
+    return x * _horner(sympy.expand(with_x / x), rank) + _horner(rest, rank)
+
+
 def _emit(exprs, inputs):
-    """Straight-line numpy code for ``exprs`` (SymPy, after cse): one ufunc call with out= per
-    operation, scratch columns reused once their value is dead, the last operation of each
-    result writing it. Returns (source, ops, buffers)."""
+    """Straight-line numpy code for ``exprs`` (SymPy, after cse): one ufunc call per
+    operation, its output passed by position (a keyword costs the call more), numbers as
+    0-d float64 arrays ``k0, k1, ...`` (numpy converts a Python float on every call),
+    scratch columns reused once their value is dead, the last operation of each result
+    writing it. Returns (source, ops, buffers, constants)."""
     import sympy
 
     subs, reduced = sympy.cse(exprs, optimizations="basic")
     names = {x: f"x{i}" for i, x in enumerate(inputs)}
     lines, free, n_buf, ops = [], [], [0], [0]
+    constants = {}
     uses = {}
 
     def count(e):
@@ -495,8 +528,14 @@ def _emit(exprs, inputs):
         if temporary:
             free.append(ref)
 
+    def number(x):
+        x = float(x)
+        if x not in constants:
+            constants[x] = f"k{len(constants)}"
+        return constants[x]
+
     def op(fn, x, y, out):
-        lines.append(f"np.{fn}({x}, {y}, out={out})")
+        lines.append(f"{fn}({x}, {y}, {out})")
         ops[0] += 1
 
     def value(e):
@@ -504,15 +543,15 @@ def _emit(exprs, inputs):
         if e.is_Symbol:
             return names[e], False
         if e.is_Number:
-            return repr(float(e)), False
+            return number(e), False
         if e.is_Pow:
             base, k = e.args
             assert k.is_Integer and k > 1, e
             r, tmp = value(base)
             out = buffer()
-            op("multiply", r, r, out)
+            op("mul", r, r, out)
             for _ in range(int(k) - 2):
-                op("multiply", out, r, out)
+                op("mul", out, r, out)
             release(r, tmp)
             return out, True
         if e.is_Mul:
@@ -521,16 +560,16 @@ def _emit(exprs, inputs):
             r0, t0 = refs[0]
             out = r0 if t0 else buffer()
             if len(refs) == 1:
-                op("multiply", r0, repr(float(coeff)), out)
+                op("mul", r0, number(coeff), out)
                 return out, True
             r1, t1 = refs[1]
-            op("multiply", r0, r1, out)
+            op("mul", r0, r1, out)
             release(r1, t1)
             for r, t in refs[2:]:
-                op("multiply", out, r, out)
+                op("mul", out, r, out)
                 release(r, t)
             if coeff != 1:
-                op("multiply", out, repr(float(coeff)), out)
+                op("mul", out, number(coeff), out)
             return out, True
         if e.is_Add:
             terms = sorted(e.args, key=lambda t: t.could_extract_minus_sign())
@@ -541,12 +580,12 @@ def _emit(exprs, inputs):
                 neg = t.could_extract_minus_sign()
                 r, tt = value(-t if neg else t)
                 new = r if tt else buffer()
-                op("subtract" if neg else "add", out, r, new)
+                op("sub" if neg else "add", out, r, new)
                 out = new
             for t in rest:
                 neg = t.could_extract_minus_sign()
                 r, tt = value(-t if neg else t)
-                op("subtract" if neg else "add", out, r, out)
+                op("sub" if neg else "add", out, r, out)
                 release(r, tt)
             return out, True
         raise RuntimeError(f"cannot emit {e!r}")
@@ -555,67 +594,76 @@ def _emit(exprs, inputs):
         ref, tmp = value(e)
         if not tmp:
             new = buffer()
-            lines.append(f"np.copyto({new}, {ref})")
+            lines.append(f"copyto({new}, {ref})")
             ref = new
         names[sym] = ref
     for k, e in enumerate(reduced):
         ref, tmp = value(e)
         if tmp:  # the last operation wrote the value: let it write the result instead
-            assert lines[-1].endswith(f"out={ref})"), lines[-1]
-            lines[-1] = lines[-1][: -len(f"out={ref})")] + f"out=out[{k}])"
+            assert lines[-1].endswith(f", {ref})"), lines[-1]
+            lines[-1] = lines[-1][: -len(f"{ref})")] + f"out[{k}])"
         else:
-            lines.append(f"np.copyto(out[{k}], {ref})")
+            lines.append(f"copyto(out[{k}], {ref})")
             ops[0] += 1
         release(ref, tmp)
     # a cse value keeps its column to the end: a few dozen columns of one block
     args = ", ".join(f"x{i}" for i in range(len(inputs)))
     unpack = "".join(f"b{i}, " for i in range(n_buf[0]))
     body = "\n    ".join([f"{unpack}= b", *lines])
-    return f"def run({args}, out, b):\n    {body}\n    return out\n", ops[0], n_buf[0]
+    source = f"def run({args}, out, b):\n    {body}\n    return out\n"
+    return source, ops[0], n_buf[0], {name: x for x, name in constants.items()}
 
 
 @lru_cache(maxsize=8)
 def _fast(p: arm_data.ArmParams) -> _Program:
     """The fast path's program for this arm, compiled once (SymPy, a few seconds)."""
     exprs, inputs = _trig_polynomials(p)
-    source, n_ops, n_buf = _emit(exprs, inputs)
-    namespace = {"np": np}
+    # the rates and accelerations first: each then multiplies a whole polynomial in s, c
+    rank = {x: (int(i < 8), i) for i, x in enumerate(inputs)}
+    exprs = [_horner(e, rank) for e in exprs]
+    source, n_ops, n_buf, constants = _emit(exprs, inputs)
+    namespace = {"mul": np.multiply, "add": np.add, "sub": np.subtract, "copyto": np.copyto}
+    namespace.update({name: np.array(x) for name, x in constants.items()})
     exec(compile(source, f"<tmlib.dynamics fast path {id(p):x}>", "exec"), namespace)
     return _Program(namespace["run"], n_ops, n_buf, source)
 
 
-def _pi_in_three():
-    """pi = A + B + C to about 1e-35: A and B of 32 significant bits, so k A and k B are exact
-    for whole |k| < 2**21, and x - k A exact too (Cody and Waite's reduction)."""
+def _pi_in_two():
+    """pi = A + B to about 3e-26: A of 32 significant bits, so k A is exact for whole
+    |k| < 2**21 and so is x - k A (Cody and Waite's reduction); B the rest, rounded."""
     from fractions import Fraction
 
     pi = Fraction("3.14159265358979323846264338327950288419716939937510582097494459")
-
-    def short(x):  # x cut to its leading 32 bits
-        e = math.frexp(float(x))[1]
-        return math.ldexp(math.floor(math.ldexp(float(x), 32 - e)), e - 32)
-
-    a = short(pi)
-    b = short(pi - Fraction(a))
-    return a, b, float(pi - Fraction(a) - Fraction(b))
+    e = math.frexp(math.pi)[1]
+    a = math.ldexp(math.floor(math.ldexp(math.pi, 32 - e)), e - 32)  # pi cut to 32 bits
+    return a, float(pi - Fraction(a))
 
 
-_PI_A, _PI_B, _PI_C = _pi_in_three()
+_PI_A, _PI_B = _pi_in_two()
 #: Taylor coefficients of sin h / h - 1 in z = h^2, to h^15: on |h| <= pi/4 the first term
 #: left out is below 5e-17.
 _SIN_TAYLOR = tuple((-1) ** j / math.factorial(2 * j + 1) for j in range(1, 8))
 _SINCOS_LIMIT = 1e5  # |x| up to which _sincos's reduction keeps 1e-15 (k < 2**21 / 60)
+# _sincos's numbers as 0-d arrays: numpy converts a Python float operand on every call
+_K = {
+    name: np.array(x)
+    for name, x in dict(
+        inv_pi=1 / math.pi, a=_PI_A, b=_PI_B, half=0.5, one=1.0, two=2.0, four=4.0, eight=8.0
+    ).items()
+}
+_K_TAYLOR = tuple(np.array(x) for x in _SIN_TAYLOR)
 
 
 def _sincos(x, s, c, k, r, z):
-    """s = sin x, c = cos x for |x| < _SINCOS_LIMIT, by 38 vectorised multiplications,
+    """s = sin x, c = cos x for |x| < _SINCOS_LIMIT, by 36 vectorised multiplications,
     additions and square roots (k, r, z are scratch arrays like x).
 
     numpy's sin and cos of float64 are scalar code on a CPU without AVX-512 (about
-    11 ns an element each); these are SIMD. x = k pi + 2 h with |h| <= pi/4; sin h by
-    its Taylor series (to 5e-17), cos h = sqrt(1 - sin^2 h) (at least 0.7: no
-    cancellation); then the double angle, sin 2h = 2 sin h cos h and cos 2h =
-    2 (1/2 - sin^2 h), and the sign (-1)^k.
+    11 ns an element each); these are SIMD, and IEEE arithmetic alone, so every CPU
+    gives the same bits. x = k pi + 2 h with |h| <= pi/4; sin h by its Taylor series
+    (to 5e-17), cos h = sqrt(1 - sin^2 h) (at least 0.7: no cancellation); then the
+    double angle, sin 2h = 2 sin h cos h and cos 2h = 2 (1/2 - sin^2 h), and the sign
+    (-1)^k.
 
     >>> x = np.linspace(-20, 20, 9)
     >>> s, c, k, r, z = (np.empty(9) for _ in range(5))
@@ -623,36 +671,35 @@ def _sincos(x, s, c, k, r, z):
     >>> bool(np.abs(s - np.sin(x)).max() < 1e-15 and np.abs(c - np.cos(x)).max() < 1e-15)
     True
     """
-    np.multiply(x, 1 / math.pi, out=k)
-    np.rint(k, out=k)
-    np.multiply(k, _PI_A, out=r)
-    np.subtract(x, r, out=r)
-    np.multiply(k, _PI_B, out=z)
-    np.subtract(r, z, out=r)
-    np.multiply(k, _PI_C, out=z)
-    np.subtract(r, z, out=r)
-    np.multiply(r, 0.5, out=r)  # h
-    np.multiply(r, r, out=z)
-    np.multiply(z, _SIN_TAYLOR[-1], out=s)  # Horner
-    for a in _SIN_TAYLOR[-2::-1]:
-        np.add(s, a, out=s)
-        np.multiply(s, z, out=s)
-    np.add(s, 1.0, out=s)
-    np.multiply(s, r, out=s)  # sin h
-    np.multiply(s, s, out=c)
-    np.subtract(1.0, c, out=r)
-    np.sqrt(r, out=r)  # cos h
-    np.multiply(s, r, out=s)  # sin 2h / 2
-    np.subtract(0.5, c, out=c)  # cos 2h / 2
+    mul, add, sub, K = np.multiply, np.add, np.subtract, _K
+    mul(x, K["inv_pi"], k)
+    np.rint(k, k)
+    mul(k, K["a"], r)
+    sub(x, r, r)
+    mul(k, K["b"], z)
+    sub(r, z, r)
+    mul(r, K["half"], r)  # h
+    mul(r, r, z)
+    mul(z, _K_TAYLOR[-1], s)  # Horner
+    for a in _K_TAYLOR[-2::-1]:
+        add(s, a, s)
+        mul(s, z, s)
+    add(s, K["one"], s)
+    mul(s, r, s)  # sin h
+    mul(s, s, c)
+    sub(K["one"], c, r)
+    np.sqrt(r, r)  # cos h
+    mul(s, r, s)  # sin 2h / 2
+    sub(K["half"], c, c)  # cos 2h / 2
     # 2 (-1)^k = 2 - 4 k + 8 floor(k / 2)
-    np.multiply(k, 0.5, out=z)
-    np.floor(z, out=z)
-    np.multiply(z, 8.0, out=z)
-    np.add(z, 2.0, out=z)
-    np.multiply(k, 4.0, out=k)
-    np.subtract(z, k, out=z)
-    np.multiply(s, z, out=s)
-    np.multiply(c, z, out=c)
+    mul(k, K["half"], z)
+    np.floor(z, z)
+    mul(z, K["eight"], z)
+    add(z, K["two"], z)
+    mul(k, K["four"], k)
+    sub(z, k, z)
+    mul(s, z, s)
+    mul(c, z, c)
 
 
 def _fast_inverse_dynamics(fq, fqd, fqdd, p):
@@ -662,13 +709,15 @@ def _fast_inverse_dynamics(fq, fqd, fqdd, p):
     by a 5 x 5 matrix costs more than the program's arithmetic): phi3 = q2 + q3,
     phi4 = phi3 + q4, likewise for the rates and accelerations, and tau_dh =
     A^T tau_abs is two suffix sums (each joint carries the torques beyond it).
+    The absolute angles, rates and accelerations are formed straight from the
+    inputs' columns into buffers reused from block to block (no transposed copies,
+    no large temporaries to fault in).
     """
     prog = _fast(p)
     k = len(fq)
     tau = np.empty((5, k))
     size = min(_FAST_BLOCK, max(k, 1))
-    # per block, in buffers reused from block to block (no large temporaries to fault in)
-    q, w, acc = np.empty((5, size)), np.empty((5, size)), np.empty((5, size))
+    w, acc = np.empty((5, size)), np.empty((5, size))
     angles = np.empty((4, size))  # phi2..phi5
     trig = np.empty((8, size))  # s2..s5, c2..c5
     interleaved = [trig[i] for i in (0, 4, 1, 5, 2, 6, 3, 7)]  # the program's s2, c2, s3, ...
@@ -676,28 +725,31 @@ def _fast_inverse_dynamics(fq, fqd, fqdd, p):
     scratch = np.empty((prog.n_buffers, size))
     # phi3, phi4 are sums of up to three D-H angles
     small = k == 0 or 3 * max(fq.max(), -fq.min()) < _SINCOS_LIMIT
+    add, copyto = np.add, np.copyto
     for start in range(0, k, size):
         n = min(size, k - start)
         b = slice(start, start + n)
-        for buf, x in ((q, fq), (w, fqd), (acc, fqdd)):  # one row per joint
-            np.copyto(buf[:, :n], x[b].T)
+        x = fq[b]
         ang = angles[:, :n]
-        np.copyto(ang[0], q[1, :n])
-        np.add(q[1, :n], q[2, :n], out=ang[1])
-        np.add(ang[1], q[3, :n], out=ang[2])
-        np.copyto(ang[3], q[4, :n])
+        copyto(ang[0], x[:, 1])
+        add(x[:, 1], x[:, 2], ang[1])
+        add(ang[1], x[:, 3], ang[2])
+        copyto(ang[3], x[:, 4])
         if small:
             _sincos(ang, trig[:4, :n], trig[4:, :n], *work[:, :, :n])
         else:
             np.sin(ang, out=trig[:4, :n])
             np.cos(ang, out=trig[4:, :n])
-        for x in (w, acc):  # the absolute rates and accelerations, in place
-            np.add(x[2, :n], x[1, :n], out=x[2, :n])
-            np.add(x[3, :n], x[2, :n], out=x[3, :n])
+        for buf, src in ((w, fqd), (acc, fqdd)):  # the absolute rates and accelerations
+            x, y = src[b], buf[:, :n]
+            copyto(y[:2], x[:, :2].T)
+            add(x[:, 1], x[:, 2], y[2])
+            add(y[2], x[:, 3], y[3])
+            copyto(y[4], x[:, 4])
         trig_n = [t[:n] for t in interleaved]
         prog.run(*trig_n, *w[:, :n], *acc[:, :n], list(tau[:, b]), list(scratch[:, :n]))
-    np.add(tau[2], tau[3], out=tau[2])  # tau_dh = A^T tau_abs
-    np.add(tau[1], tau[2], out=tau[1])
+    add(tau[2], tau[3], tau[2])  # tau_dh = A^T tau_abs
+    add(tau[1], tau[2], tau[1])
     return tau.T
 
 
@@ -751,13 +803,16 @@ def inverse_dynamics(q, qd, qdd, params=None) -> np.ndarray:
     (``_fast``): the SymPy equations with this arm's numbers in, written in
     s_i = sin(phi_i), c_i = cos(phi_i) of the four absolute angles that matter
     (the base angle never enters), collected by accelerations and rate products,
-    common subexpressions shared, one numpy ufunc call with ``out=`` per
-    operation. Per configuration: the sines and cosines of four angles by 38
-    SIMD operations (``_sincos``, for angles under 10^5 rad; numpy's sin and cos
-    beyond) and 189 ufunc calls, the last of each result writing it, where the
-    lambdified equations took 14 sin/cos and 291 operations (SymPy's count after
-    cse). ``_sympy_inverse_dynamics`` is the lambdified form; the tests
-    hold the two, and roboticstoolbox's ``rne``, to 1e-9.
+    each polynomial in a greedy Horner form (``_horner``), common subexpressions
+    shared, one numpy ufunc call into a reused buffer per operation. Per
+    configuration: the sines and cosines of four angles by 36 SIMD operations
+    (``_sincos``, for angles under 10^5 rad; numpy's sin and cos beyond) and 175
+    ufunc calls, the last of each result writing it, where the lambdified
+    equations took 14 sin/cos and 291 operations (SymPy's count after cse).
+    Every operation is a correctly rounded IEEE one, so the result does not
+    depend on the CPU's vector width or the BLAS. ``_sympy_inverse_dynamics`` is
+    the lambdified form; the tests hold the two, and roboticstoolbox's ``rne``,
+    to 1e-9.
 
     >>> tau = inverse_dynamics([0, 0, 0, 0, 0], [0, 0, 0, 0, 0], [0, 1, 0, 0, 0])
     >>> tau.round(3)          # accelerating the shoulder from rest at Home
