@@ -25,6 +25,12 @@ out; the cell calls ``ex.hidden()`` so that what is left need not add up to the
 exercise's points. The grader runs them from the key (``make_key``), which
 holds every check cell as the instructor wrote it.
 
+The release also marks its cells for nbgrader (``nbgrader_metadata``): each
+answer cell a solution cell, each check cell a locked grade cell worth its
+exercises' points, and a check cell's source is shown collapsed
+(``metadata.jupyter.source_hidden``). ``nbgrader_source`` is the instructor's
+notebook as nbgrader's ``source/`` folder wants it.
+
 >>> import nbformat
 >>> nb = nbformat.v4.new_notebook(cells=[
 ...     nbformat.v4.new_code_cell("def double(x):\\n    ### BEGIN SOLUTION\\n"
@@ -59,6 +65,9 @@ __all__ = [
     "make_key",
     "write_keys",
     "load_key",
+    "NBGRADER_SCHEMA",
+    "nbgrader_metadata",
+    "nbgrader_source",
 ]
 
 BEGIN = "### BEGIN SOLUTION"
@@ -224,11 +233,129 @@ def release_notebook(nb):
         if cell.cell_type == "code":
             cell.outputs = []
             cell.execution_count = None
+    _mark_cells(student, nb)
     student.metadata.pop("widgets", None)
     student.metadata[METADATA_KEY] = {
         "exercises": [{k: e[k] for k in ("id", "points", "title")} for e in exercises(nb)]
     }
     return student
+
+
+#: The version of nbgrader's cell metadata the release writes.
+NBGRADER_SCHEMA = 3
+NBGRADER_HIDDEN_BEGIN = "### BEGIN HIDDEN TESTS"  # nbgrader's own name for hidden checks
+NBGRADER_HIDDEN_END = "### END HIDDEN TESTS"
+
+
+def _grade_id(prefix: str, ids: list[str], taken: set[str]) -> str:
+    """A grade id nbgrader accepts (letters, digits, ``_``), unique in ``taken``."""
+    base = prefix + "".join("_" + re.sub(r"[^A-Za-z0-9]", "_", i) for i in ids)
+    name, n = base, 1
+    while name in taken:
+        n += 1
+        name = f"{base}_{n}"
+    taken.add(name)
+    return name
+
+
+def nbgrader_metadata(nb) -> dict[int, dict]:
+    """nbgrader's metadata for the cells of instructor's notebook ``nb``, by cell index.
+
+    An answer cell (one with a solution) is a solution cell (a Markdown one is
+    also a manually graded cell worth 0); a check cell is a locked grade cell,
+    worth the points of the exercises it is the first to check. Other cells get none.
+
+    >>> import nbformat
+    >>> nb = nbformat.v4.new_notebook(cells=[
+    ...     nbformat.v4.new_code_cell("def f():\\n    ### BEGIN SOLUTION\\n"
+    ...                               "    return 2\\n    ### END SOLUTION"),
+    ...     nbformat.v4.new_code_cell('with check.exercise("0.1", points=2) as ex:\\n    pass')])
+    >>> meta = nbgrader_metadata(nb)
+    >>> meta[0]["grade_id"], meta[0]["solution"], meta[1]["grade_id"], meta[1]["points"]
+    ('answer_0_1', True, 'check_0_1', 2.0)
+    """
+    first = {e["id"]: e for e in exercises(nb)}
+    out: dict[int, dict] = {}
+    taken: set[str] = set()
+    for index, cell in enumerate(nb.cells):
+        calls = exercise_calls(cell.source) if cell.cell_type == "code" else []
+        base = {"schema_version": NBGRADER_SCHEMA, "task": False}
+        if calls:
+            ids = [c["id"] for c in calls]
+            points = sum(first[i]["points"] for i in ids if first[i]["cell"] == index)
+            out[index] = {
+                **base,
+                "grade": True,
+                "solution": False,
+                "locked": True,
+                "points": float(points),
+                "grade_id": _grade_id("check", ids, taken),
+            }
+        elif any(line.strip() == BEGIN for line in cell.source.splitlines()):
+            lines = cell.source.splitlines()
+            after = next(i for i, line in enumerate(lines) if line.strip() == BEGIN)
+            following = _next_exercise(nb, index, after)
+            meta = {
+                **base,
+                "grade": cell.cell_type == "markdown",  # nbgrader grades written answers by hand
+                "solution": True,
+                "locked": False,
+                "grade_id": _grade_id("answer", [following or str(index)], taken),
+            }
+            if meta["grade"]:
+                meta["points"] = 0.0
+            out[index] = meta
+    return out
+
+
+def _mark_cells(nb, source) -> None:
+    """Put ``source``'s nbgrader metadata (same cells, by index) on ``nb``'s cells, and
+    collapse the check cells' source."""
+    for index, meta in nbgrader_metadata(source).items():
+        cell = nb.cells[index]
+        cell.metadata["nbgrader"] = dict(meta)
+        if meta["grade"] and not meta["solution"]:
+            cell.metadata.setdefault("jupyter", {})["source_hidden"] = True
+
+
+def nbgrader_source(nb):
+    """The instructor's notebook ``nb`` for nbgrader's ``source/`` folder (a new notebook).
+
+    The cells carry nbgrader's metadata; the hidden checks are marked with
+    nbgrader's ``### BEGIN HIDDEN TESTS`` so that its release strips them; and
+    each check cell ends with the value of its exercises' scores, which is what
+    nbgrader's ``autograde`` reads (a grade cell without a value would score
+    full marks whenever it does not raise).
+
+    >>> import nbformat
+    >>> nb = nbformat.v4.new_notebook(cells=[
+    ...     nbformat.v4.new_code_cell('with check.exercise("0.1", points=2) as ex:\\n    pass')])
+    >>> print(nbgrader_source(nb).cells[0].source.splitlines()[-1])
+    round(sum(r["score"] for r in check.recorded()[-1:]), 6)
+    """
+    out = copy.deepcopy(nb)
+    _mark_cells(out, nb)
+    for cell in out.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        if not (meta.get("grade") and not meta.get("solution")):
+            continue
+        lines = [
+            {HIDDEN_BEGIN: NBGRADER_HIDDEN_BEGIN, HIDDEN_END: NBGRADER_HIDDEN_END}.get(
+                line.strip(), None
+            )
+            for line in cell.source.splitlines()
+        ]
+        source = [
+            line if new is None else line[: len(line) - len(line.lstrip())] + new
+            for line, new in zip(cell.source.splitlines(), lines, strict=True)
+        ]
+        count = len(exercise_calls(cell.source))
+        source += [
+            "# nbgrader scores this cell by its value: the points its checks gave",
+            f'round(sum(r["score"] for r in check.recorded()[-{count}:]), 6)',
+        ]
+        cell.source = "\n".join(source)
+    return out
 
 
 def _sources(src: Path) -> list[Path]:
