@@ -117,7 +117,7 @@ def check_slip_model(slip_model) -> str:
     return slip_model
 
 
-def physics_lost_steps(start, delta, sp: int, params=None) -> np.ndarray:
+def physics_lost_steps(start, delta, sp: int, params=None, pen=True) -> np.ndarray:
     """Half-steps each motor loses in ``@STEP sp,delta`` from true motors ``start``, by torque.
 
     ``tmlib.dynamics.step_move`` gives each motor's torque along the move
@@ -139,17 +139,25 @@ def physics_lost_steps(start, delta, sp: int, params=None) -> np.ndarray:
 
     The sum is rounded up, so a move that slips loses at least one half-step,
     and it is at most the motor's |delta|. The hand motor (6) carries no
-    load in the model and never slips. SymPy is imported (and the equations
-    compiled, some seconds, once per process) on the first call.
+    load in the model and never slips. ``pen``: is the pen in the hand? Only
+    then does its mass count, and its push on the paper only where its tip
+    touches (``tmlib.dynamics.pen_touches``). SymPy is imported (and the
+    equations compiled, some seconds, once per process and arm) on the first call.
 
     >>> calpt = [0, -522, 1159, 384, 384, 1159]
     >>> lift = [0, -300, 0, 0, 0, 0]
     >>> physics_lost_steps(calpt, lift, 200), physics_lost_steps(calpt, lift, 245)
     (array([0, 0, 0, 0, 0, 0]), array([0, 7, 0, 0, 0, 0]))
+    >>> physics_lost_steps(calpt, lift, 240), physics_lost_steps(calpt, lift, 240, pen=False)
+    (array([0, 2, 0, 0, 0, 0]), array([0, 6, 0, 0, 0, 0]))
+
+    (At Cal Pt the pen's spring pushes the hand up and helps the lift.)
     """
     from .. import arm_data, dynamics  # imports SymPy when first used: only this model
 
     p = arm_data.DEFAULT if params is None else params
+    if not pen:  # no pen in the hand: neither its mass nor its push on the paper
+        p = p.replace(pen=0.0, pen_force=0.0)
     start = np.asarray(start, dtype=float)
     delta = np.asarray(delta, dtype=np.int64)
     lost = np.zeros(6, dtype=np.int64)
@@ -372,7 +380,8 @@ class World:
         """How many of each motor's half-steps this move will lose (seeded draw, or torque).
 
         Under ``slip_model="physics"`` the move starts from the true motors
-        (``physics_lost_steps``); no random draw is made.
+        (``physics_lost_steps``, with the pen's mass and push only if ``pen``);
+        no random draw is made.
 
         >>> w = World(seed=0)
         >>> move = [1000, -1000, 0, 0, 0, 0]
@@ -380,7 +389,7 @@ class World:
         (array([0, 0, 0, 0, 0, 0]), array([21, 17,  0,  0,  0,  0]))
         """
         if self.lose_steps and self.slip_model == "physics":
-            return physics_lost_steps(self.motors, delta, sp)
+            return physics_lost_steps(self.motors, delta, sp, pen=self.pen)
         u = instability(sp)
         if not self.lose_steps or u == 0:
             return np.zeros(6, dtype=np.int64)
