@@ -399,3 +399,30 @@ def test_fast_path_with_angles_beyond_the_sincos_range():
         rtol=0,
         atol=1e-8,
     )
+
+
+# --- the simulated arm's physics slip model and the pen ---------------------------------------
+
+
+def test_physics_slip_counts_the_pen_only_when_fitted_and_touching():
+    """A World with pen=False slips as an arm with no pen (no mass, no push); with the pen, its
+    push counts where the tip touches (Cal Pt) and not off the paper (Home), its mass always."""
+    from tmlib.sim import world
+
+    no_pen = arm_data.DEFAULT.replace(pen=0.0, pen_force=0.0)
+    no_push = arm_data.DEFAULT.replace(pen_force=0.0)
+    lift, drop = [0, -300, 0, 0, 0, 0], [0, -100, 0, 0, 0, 0]
+    cases = [("Cal Pt", CAL_PT, lift), ("Home", np.zeros(6), drop)]
+    for start, motors, move in cases:
+        fitted = world.World(start=start, pen=True, slip_model="physics")
+        bare = world.World(start=start, pen=False, slip_model="physics")
+        np.testing.assert_array_equal(fitted.motors, motors)
+        with_pen = fitted.lost_steps(move, 240)
+        without = bare.lost_steps(move, 240)
+        np.testing.assert_array_equal(without, world.physics_lost_steps(motors, move, 240, no_pen))
+        assert without[1] != with_pen[1], (start, with_pen, without)  # the pen matters here
+        push_ignored = world.physics_lost_steps(motors, move, 240, no_push)
+        if start == "Cal Pt":  # the tip on the paper: the spring's push is in the sum
+            assert with_pen[1] != push_ignored[1], (with_pen, push_ignored)
+        else:  # in the air: only the pen's mass
+            np.testing.assert_array_equal(with_pen, push_ignored)
