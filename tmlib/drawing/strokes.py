@@ -455,7 +455,9 @@ def plot_strokes(strokes, ax=None, **style):
 
     if ax is None:
         _, ax = plt.subplots()
-    style = {"color": "k", "lw": 1.5, **style}
+    # solid unless asked: a style whose cycle steps through dash patterns (the course's)
+    # would draw each stroke of one picture in another
+    style = {"color": "k", "lw": 1.5, "ls": "-", **style}
     for s in as_strokes(strokes):
         marker = "o" if len(s) == 1 else None
         ax.plot(s[:, 0], s[:, 1], marker=marker, **style)
