@@ -691,12 +691,12 @@ def plot_plan(plan: Plan, ax=None, sheet=LETTER):
         _, ax = plt.subplots(figsize=(6, 5))
     if sheet is not None:
         c = np.vstack([sheet.corners(), sheet.corners()[:1]])
-        ax.plot(c[:, 1], c[:, 0], color="0.7", lw=1)
+        ax.plot(c[:, 1], c[:, 0], color="0.7", lw=1, ls="-")
     ax.add_patch(plt.Circle((0, 0), arm.BODY_RADIUS, color="0.85"))
     trace = plan.trace()
     for move, pts in zip(plan.moves, trace, strict=True):
         if move.pen_down:
-            ax.plot(pts[:, 1], pts[:, 0], color="k", lw=1.5)
+            ax.plot(pts[:, 1], pts[:, 0], color="k", lw=1.5, ls="-")  # (not the cycle's dashes)
         elif move.kind == "travel":
             ax.plot(pts[:, 1], pts[:, 0], color="C0", lw=0.8, ls="--")
     down = np.array([pts[-1] for m, pts in zip(plan.moves, trace, strict=True) if m.pen_down])
