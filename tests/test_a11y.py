@@ -55,7 +55,6 @@ def test_every_button_of_the_pad_and_the_pendant_has_a_name(arm):
             assert names[cls], cls
             if b.description.isalpha() or " " in b.description:
                 assert names[cls] == b.description  # the words on it
-        assert len(names) == len(buttons(widget))
     pendant_names = names_of(TeachPendant(arm))
     assert pendant_names["tm-jog-S-minus"] == "S minus, shoulder"
     assert pendant_names["tm-jog-P-plus"] == "P plus, pitch"
@@ -67,6 +66,15 @@ def test_the_message_lines_are_live_regions(arm):
         (names,) = [c for c in widget.children if isinstance(c, AccessibleNames)]
         assert names.live == ["tm-message"]
         assert names.layout.display == "none"  # it shows nothing itself
+
+
+def test_one_widget_names_every_box(arm):
+    """One model for the page to start, however many pads and pendants it shows."""
+    boxes = [SketchPad(arm, ArmView()), TeachPendant(arm), SketchPad(view=ArmView())]
+    assert len({id(box.names) for box in boxes}) == 1
+    closed = boxes[0].names
+    closed.close()  # a closed one is replaced
+    assert TeachPendant(arm).names is not closed
 
 
 def test_the_pads_canvas_knows_where_its_sheet_is():

@@ -11,6 +11,11 @@ white halo, at least 3:1 against the button and against the page). Controls that
 render later (ipywidgets builds a box's children one by one) are named as they
 come.
 
+One of them serves every box of a kernel (``accessible_names()``: the same widget
+is a child of each box, with a view in each), so a page has one more widget model
+to start, not one per pad and pendant: a busy page gives each model 2 s to start,
+and a cell of its own would be one more to miss it.
+
 Stable hook for browser tests: the element the widget renders has
 ``data-tm="a11y"`` and ``data-named``, the number of controls it has named.
 
@@ -22,12 +27,13 @@ Stable hook for browser tests: the element the widget renders has
 from __future__ import annotations
 
 import json
+import threading
 
 import anywidget
 import ipywidgets
 import traitlets
 
-__all__ = ["AccessibleNames", "FOCUS_CSS", "ROOT_CLASS"]
+__all__ = ["AccessibleNames", "accessible_names", "FOCUS_CSS", "ROOT_CLASS"]
 
 #: The class of the box whose controls an ``AccessibleNames`` inside it names.
 ROOT_CLASS = "tm-a11y"
@@ -122,3 +128,26 @@ class AccessibleNames(anywidget.AnyWidget):
     def __init__(self, **kwargs):
         kwargs.setdefault("layout", ipywidgets.Layout(display="none"))
         super().__init__(**kwargs)
+
+
+_shared_lock = threading.Lock()
+_shared = None
+
+
+def accessible_names(names: dict, live=("tm-message",)) -> AccessibleNames:
+    """The kernel's one ``AccessibleNames`` (a new one if there is none or it was closed),
+    knowing ``names`` and ``live`` as well as what it knew.
+
+    >>> a = accessible_names({"tm-undo": "undo"})
+    >>> b = accessible_names({"tm-stop": "STOP"})
+    >>> a is b, {"tm-stop", "tm-undo"} <= set(b.names), b.live
+    (True, True, ['tm-message'])
+    """
+    global _shared
+    with _shared_lock:
+        if _shared is None or _shared.comm is None:
+            _shared = AccessibleNames(names=dict(names), live=list(live))
+        if not (names.items() <= _shared.names.items() and set(live) <= set(_shared.live)):
+            _shared.names = {**_shared.names, **names}
+            _shared.live = sorted({*_shared.live, *live})
+        return _shared

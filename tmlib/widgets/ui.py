@@ -19,7 +19,7 @@ line ``tm-message``, the readout ``tm-readout``, and the canvas
 
 For a keyboard and a screen reader: every button is a real ``<button>`` with an
 ``aria-label`` (the words on it; the pendant's "−" and "+" keys say their joint,
-"B minus, base"), named in the browser by ``tmlib.widgets.a11y.AccessibleNames``;
+"B minus, base"), named in the browser by the kernel's one ``AccessibleNames``;
 the message line is a polite live region; focus shows as a blue ring; the
 sheet draws from the keyboard too (``tmlib.widgets.canvas.KEYBOARD_HELP``).
 """
@@ -36,7 +36,7 @@ from .. import arm as _arm
 from ..drawing import LETTER, MENU, SHAPES, place
 from ..drawing.registry import running_job
 from ..errors import ArmBusy
-from .a11y import ROOT_CLASS, AccessibleNames
+from .a11y import ROOT_CLASS, accessible_names
 from .canvas import SketchCanvas
 from .jobs import JobRunner
 from .pendant import JOG_KEYS, JOG_MEANING, PendantModel, stop_arm
@@ -47,16 +47,29 @@ __all__ = ["SketchPad", "TeachPendant", "readout_table", "sheet_view"]
 _BLANK = "(pick a picture)"
 
 
-def _button(label, name, tooltip="", style="", names=None, aria=None):
-    """A button of class ``tm-<name>``; ``names`` (a dict) gets its accessible name,
-    ``aria`` or else the words on it (for ``AccessibleNames``)."""
+def _button(label, name, tooltip="", style=""):
     b = w.Button(description=label, tooltip=tooltip or label, button_style=style)
     b.add_class(f"tm-{name}")
-    if names is not None:
-        names[f"tm-{name}"] = aria or label
     b.layout.width = "auto"
     b.layout.flex = "0 0 auto"  # a narrow row wraps the buttons, it never cuts their labels
     return b
+
+
+def _names() -> dict:
+    """Every button's accessible name, by its class: the words on it, and for the
+    pendant's "\u2212" and "+" keys (which alone say nothing to a screen reader) the
+    joint they move. One table for the pad and the pendant: the page gets it once.
+
+    >>> _names()["tm-draw"], _names()["tm-jog-B-minus"]
+    ('draw it', 'B minus, base')
+    """
+    words = ["undo", "clear", "draw it", "resume", "STOP", "SPEED", "GRIP", "FREE"]
+    names = {f"tm-{w.split()[0].lower()}": w for w in words}
+    for key in JOG_KEYS:
+        joint = JOG_MEANING[key].split(":")[0]
+        names[f"tm-jog-{key}-minus"] = f"{key} minus, {joint}"
+        names[f"tm-jog-{key}-plus"] = f"{key} plus, {joint}"
+    return names
 
 
 def _row(children):
@@ -206,14 +219,11 @@ class SketchPad(w.VBox, _Messages):
         self.menu = w.Dropdown(options=[_BLANK, *MENU], value=_BLANK, description="picture")
         self.menu.add_class("tm-menu")
         self.menu.observe(self._menu_changed, names="value")
-        names = {}  # each button's accessible name, by its class
-        self.undo_button = _button("undo", "undo", "take back the last stroke", names=names)
-        self.clear_button = _button("clear", "clear", "a blank sheet", names=names)
-        self.draw_button = _button(
-            "draw it", "draw", "send the sketch to the arm", "success", names=names
-        )
-        self.resume_button = _button("resume", "resume", "carry on after a STOP", names=names)
-        self.stop_button = _button("STOP", "stop", "stop the arm", "danger", names=names)
+        self.undo_button = _button("undo", "undo", "take back the last stroke")
+        self.clear_button = _button("clear", "clear", "a blank sheet")
+        self.draw_button = _button("draw it", "draw", "send the sketch to the arm", "success")
+        self.resume_button = _button("resume", "resume", "carry on after a STOP")
+        self.stop_button = _button("STOP", "stop", "stop the arm", "danger")
         self.undo_button.on_click(lambda _b: self._safely(self.undo))
         self.clear_button.on_click(lambda _b: self._safely(self.clear))
         self.draw_button.on_click(lambda _b: self._safely(self.draw_it))
@@ -232,7 +242,7 @@ class SketchPad(w.VBox, _Messages):
                 self.stop_button,
             ]
         )
-        self.names = AccessibleNames(names=names, live=["tm-message"])
+        self.names = accessible_names(_names())
         super().__init__(
             [
                 tools,
@@ -505,28 +515,14 @@ class TeachPendant(w.VBox, _Messages):
         self.model = PendantModel(arm, degrees=degrees, inches=inches, view=view)
         self.free_at = free_at
         self.buttons = {}
-        names = {}  # each key's accessible name, by its class
         rows = []
         for key in JOG_KEYS:
-            name = JOG_MEANING[key].split(":")[0]
-            # "−" and "+" alone say nothing to a screen reader: the name says which joint.
-            minus = _button(
-                "\u2212",
-                f"jog-{key}-minus",
-                f"{key}-: {JOG_MEANING[key]}",
-                names=names,
-                aria=f"{key} minus, {name}",
-            )
-            plus = _button(
-                "+",
-                f"jog-{key}-plus",
-                f"{key}+: {JOG_MEANING[key]}",
-                names=names,
-                aria=f"{key} plus, {name}",
-            )
+            minus = _button("\u2212", f"jog-{key}-minus", f"{key}-: {JOG_MEANING[key]}")
+            plus = _button("+", f"jog-{key}-plus", f"{key}+: {JOG_MEANING[key]}")
             for b in (minus, plus):
                 b.layout.width = "2.8em"
             self.buttons[f"{key}-"], self.buttons[f"{key}+"] = minus, plus
+            name = JOG_MEANING[key].split(":")[0]
             label = w.HTML(
                 f'<div style="text-align:center;line-height:1.1"><b>{key}</b><br>'
                 f'<small style="color:#666">{name}</small></div>',
@@ -546,7 +542,7 @@ class TeachPendant(w.VBox, _Messages):
         ]
         column = []
         for label, name, tip, style in functions:
-            self.buttons[label] = b = _button(label, name, tip, style, names=names)
+            self.buttons[label] = b = _button(label, name, tip, style)
             b.layout.width = "6.5em"
             column.append(b)
         self.buttons["STOP"].layout.height = "4.5em"
@@ -560,7 +556,7 @@ class TeachPendant(w.VBox, _Messages):
             [title, w.HBox([w.VBox(rows), w.VBox(column)]), self.readout],
             layout=w.Layout(flex="0 0 auto"),
         )
-        self.names = AccessibleNames(names=names, live=["tm-message"])
+        self.names = accessible_names(_names())
         super().__init__([_row([keys, *_window_widgets(view)]), self.message, self.names])
         self.add_class(ROOT_CLASS)
         _PENDANTS.add(self)
