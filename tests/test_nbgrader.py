@@ -1,7 +1,7 @@
 """Notebook 01 through nbgrader's own pipeline: ``generate_assignment``, then ``autograde``.
 
 The course folder is made here (its ``nbgrader_config.py`` too); the source
-notebook is ``notebook.nbgrader_source`` of the instructor's. Two students
+notebook is written by ``tmlib-course nbgrader`` from the instructor's. Two students
 hand in: one the solution (full marks), one nbgrader's release untouched
 (zero). nbgrader scores in the student's kernel: this path is for courses
 already on nbgrader, not the trusted one (``tmlib-course grade --key``).
@@ -93,8 +93,14 @@ def graded(tmp_path_factory):
     course = tmp_path_factory.mktemp("course")
     (course / "nbgrader_config.py").write_text(CONFIG.format(root=str(course)))
     source = course / "source" / ASSIGNMENT
-    source.mkdir(parents=True)
-    nbformat.write(notebook.nbgrader_source(nbformat.read(NB01, as_version=4)), source / NB01.name)
+    made = subprocess.run(
+        [sys.executable, "-m", "tmlib.course.cli", "nbgrader", str(NB01), str(source)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert made.returncode == 0, made.stderr
+    assert made.stdout.strip() == f"nbgrader source written to {source / NB01.name}"
     _nbgrader(course, "generate_assignment", ASSIGNMENT, "--force")
     released = course / "release" / ASSIGNMENT / NB01.name
     for student, path in (("solution", source / NB01.name), ("untouched", released)):

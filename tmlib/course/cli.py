@@ -7,6 +7,10 @@
     tmlib course grade submission.ipynb --key keys/01_forward_kinematics.key.json --out results/
     tmlib course grade-all submissions/ --key keys/01_forward_kinematics.key.json \\
         --roster roster.csv --jobs 2 --out grades/     # the class: gradebook.csv, and feedback
+    tmlib course autograder notebooks/01_forward_kinematics.ipynb --out autograder.zip
+                                                      # Gradescope's bundle: the key, a wheel
+    tmlib course nbgrader notebooks/01_forward_kinematics.ipynb course/source/ps1/
+                                                      # for nbgrader: its cell metadata set
     tmlib course execute notebooks/01_forward_kinematics.ipynb   # save outputs for nbval
 
 ``grade --key`` runs the key's checks, never the submission's, in the grader's
@@ -86,6 +90,24 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
         q.add_argument("--cell-timeout", type=float, default=_grade.CELL_TIMEOUT)
         q.add_argument("--timeout", type=float, default=_grade.TOTAL_TIMEOUT)
 
+    n = sub.add_parser(
+        "nbgrader", help="write the notebooks for nbgrader's source/ folder (its metadata set)"
+    )
+    n.add_argument("src", help="the instructor's notebooks (a directory, or one .ipynb)")
+    n.add_argument("out_dir", help="an assignment folder of nbgrader's source/, e.g. source/ps1")
+
+    z = sub.add_parser(
+        "autograder", help="build a Gradescope autograder zip: the key and a tmlib wheel"
+    )
+    z.add_argument("notebook", help="the instructor's notebook (its solutions stay out)")
+    z.add_argument("--out", required=True, help="the .zip to write")
+    z.add_argument("--wheel", default=None, help="a tmlib wheel (default: built from here)")
+    z.add_argument(
+        "--visibility",
+        default="visible",
+        help="when students see results: visible, after_due_date, after_published or hidden",
+    )
+
     e = sub.add_parser("execute", help="run notebooks and save their outputs (for nbval)")
     e.add_argument("notebooks", nargs="+", help="the .ipynb files to run in place")
     e.add_argument(
@@ -115,6 +137,27 @@ def main(argv=None, prog: str = PROG) -> int:
             return 1
         for path in written:
             print(f"key written to {path}")
+        return 0
+    if args.command == "nbgrader":
+        try:
+            written = _notebook.write_nbgrader_sources(args.src, args.out_dir)
+        except (ValueError, OSError) as e:
+            print(f"{name}: {e}", file=sys.stderr)
+            return 1
+        for path in written:
+            print(f"nbgrader source written to {path}")
+        return 0
+    if args.command == "autograder":
+        from . import autograder
+
+        try:
+            out = autograder.build(
+                args.notebook, args.out, wheel=args.wheel, visibility=args.visibility
+            )
+        except (ValueError, OSError) as e:
+            print(f"{name}: {e}", file=sys.stderr)
+            return 1
+        print(f"autograder written to {out}")
         return 0
     if args.command == "grade-all":
         from . import classroom

@@ -68,6 +68,7 @@ __all__ = [
     "NBGRADER_SCHEMA",
     "nbgrader_metadata",
     "nbgrader_source",
+    "write_nbgrader_sources",
 ]
 
 BEGIN = "### BEGIN SOLUTION"
@@ -356,6 +357,27 @@ def nbgrader_source(nb):
         ]
         cell.source = "\n".join(source)
     return out
+
+
+def write_nbgrader_sources(src, out_dir) -> list[Path]:
+    """Write ``nbgrader_source`` of every notebook of ``src`` (a directory, or one notebook)
+    into ``out_dir`` (an assignment folder of nbgrader's ``source/``); returns the paths."""
+    import nbformat
+
+    src, out_dir = Path(src), Path(out_dir)
+    sources = _sources(src)
+    if any((out_dir / s.name).resolve() == s.resolve() for s in sources):
+        raise ValueError(f"choose another output directory than {out_dir}: it holds {src}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for path in sources:
+        try:
+            nb = nbgrader_source(nbformat.read(path, as_version=4))
+        except ValueError as e:
+            raise ValueError(f"{path.name}: {e}") from None
+        nbformat.write(nb, out_dir / path.name)
+        written.append(out_dir / path.name)
+    return written
 
 
 def _sources(src: Path) -> list[Path]:
