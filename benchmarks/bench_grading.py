@@ -1,6 +1,7 @@
 """A class graded in parallel: 100 copies of notebook 01's solution with ``--jobs 2``.
 
-    python -m benchmarks.bench_grading          # 100 copies; an argument sets another number
+    python -m benchmarks.bench_grading                # 100 copies, --jobs 2
+    python -m benchmarks.bench_grading --copies 10    # a quicker look
 
 Goal: the wall time of ``tmlib-course grade-all --jobs 2`` within 1.3 x (copies
 x one submission's time / 2), one submission's time being ``grade-all`` on a
@@ -9,7 +10,9 @@ kernel). Every copy should score full marks; any that does not is printed
 with its results, since a grader that fails fast would flatter the figure.
 """
 
+import argparse
 import csv
+import os
 import shutil
 import sys
 import tempfile
@@ -54,17 +57,25 @@ def _run(folder: Path, copies: int, jobs: int) -> float:
 
 
 def main(argv=()):
-    copies = int(argv[0]) if argv else 100
+    p = argparse.ArgumentParser(prog="python -m benchmarks.bench_grading")
+    p.add_argument("--copies", type=int, default=100, help="submissions in the class (100)")
+    p.add_argument("--jobs", type=int, default=2, help="graded at once (2)")
+    args = p.parse_args(list(argv))
+    if args.copies < 1 or args.jobs < 1:
+        p.error(f"--copies and --jobs must be >= 1, got {args.copies} and {args.jobs}")
+    copies, jobs = args.copies, args.jobs
     problem = grade.sandbox_problem()
     print(f"sandbox: {'none (' + problem + ')' if problem else 'bubblewrap'}")
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory(prefix="bench-grading-") as tmp:
         tmp = Path(tmp)
         single = min(_run(tmp / f"one{k}", 1, 1) for k in range(2))
-        wall = _run(tmp / "class", copies, 2)
-    ideal = copies * single / 2
+        wall = _run(tmp / "class", copies, jobs)
+    ideal = copies * single / jobs
+    print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"one submission alone           {single:8.1f} s")
-    print(f"{copies} submissions, --jobs 2     {wall:8.1f} s")
-    print(f"ideal ({copies} x one / 2)          {ideal:8.1f} s")
+    print(f"{copies} submissions, --jobs {jobs}     {wall:8.1f} s")
+    print(f"ideal ({copies} x one / {jobs})          {ideal:8.1f} s")
     verdict = "meets" if wall <= GOAL * ideal else "misses"
     print(f"ratio {wall / ideal:.2f} ({verdict} the goal of {GOAL})")
 
