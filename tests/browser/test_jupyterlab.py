@@ -135,3 +135,117 @@ def test_a_view_whose_viewer_fails_says_so_in_the_cell(lab, page, shots):
     shots(broken, "broken")
     assert page.locator("canvas:not([data-tm])").count() == 0
     assert [e for e in page.console.errors if "anywidget" in e] == [], page.console.errors
+
+
+# A check cell as a student meets it: its code collapsed, its verdict in colour, and a
+# fixed function whose cell was saved but not run again named, not graded.
+CHECK_NOTEBOOK = "check.ipynb"
+CHECK_CELLS = [
+    "from tmlib.course import check",
+    "def joint_angle(motor, steps):\n    return stepz / 1125",  # a typo: NameError
+    'with check.exercise("1.1", points=1) as ex:\n'
+    '    ex.near(ex.ask("joint_angle", "base", 1125), 1.0, msg="base at 1125")',
+]
+FIXED = "def joint_angle(motor, steps):\n    return steps / 1125"
+
+
+def run_cell_at(page, index, timeout=60_000):
+    """Run the notebook's cell ``index`` as it is now; return its outputs as the model has them."""
+    return page.evaluate(
+        """async (index) => {
+          const app = window.jupyterapp, nb = app.shell.currentWidget.content;
+          nb.activeCellIndex = index;
+          await app.commands.execute("notebook:run-cell");
+          const outputs = nb.widgets[index].model.outputs;
+          return Array.from({ length: outputs.length }, (_, k) => outputs.get(k).toJSON());
+        }""",
+        index,
+    )
+
+
+def outputs_of(page, index):
+    """The outputs of the notebook's cell ``index``, as the model has them."""
+    return page.evaluate(
+        """(index) => {
+          const cell = window.jupyterapp.shell.currentWidget.content.widgets[index];
+          const outputs = cell.model.outputs;
+          return Array.from({ length: outputs.length }, (_, k) => outputs.get(k).toJSON());
+        }""",
+        index,
+    )
+
+
+def verdict_of(outputs):
+    (shown,) = [o for o in outputs if "text/html" in o.get("data", {})]
+    text = shown["data"]["text/plain"]
+    return text if isinstance(text, str) else "".join(text)
+
+
+def mark_colours(page, cell):
+    """The rendered colour of each mark in cell ``cell``'s verdict, with its screen-reader word."""
+    return page.evaluate(
+        """(index) => {
+          const cell = window.jupyterapp.shell.currentWidget.content.widgets[index];
+          return Array.from(cell.node.querySelectorAll(".tm-verdict span[title]")).map((m) => [
+            m.querySelector('[aria-hidden="true"]').textContent, getComputedStyle(m).color,
+            m.textContent]);
+        }""",
+        cell,
+    )
+
+
+def test_a_check_cell_collapsed_coloured_and_asking_for_a_re_run(lab, page, shots):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(source) for source in CHECK_CELLS]
+    nb.cells[2].metadata["jupyter"] = {"source_hidden": True}
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    nbformat.write(nb, lab.root / CHECK_NOTEBOOK)
+    lab.open(page, CHECK_NOTEBOOK)
+    assert lab.run_all(page) == []
+    cell = page.locator(".jp-Notebook .jp-Cell").nth(2)
+    # The grading code is collapsed: its editor is not on the page, a placeholder is.
+    assert page.evaluate(
+        "() => window.jupyterapp.shell.currentWidget.content.widgets[2].inputHidden"
+    )
+    assert cell.locator(".jp-InputPlaceholder").is_visible()
+    assert not cell.locator(".jp-InputArea-editor").is_visible()
+    assert "ex.ask" not in cell.inner_text()  # the placeholder shows no more than "with check"
+    text = verdict_of(outputs_of(page, 2))
+    assert text.startswith("Exercise 1.1: 0/1\n  ✗ 0/1  your code raised NameError: name 'stepz'")
+    # Red for the student's eye (the light theme's error colour), "failed" for a screen reader,
+    # in a span of one pixel.
+    assert mark_colours(page, 2) == [["✗", "rgb(183, 28, 28)", "✗failed"]]
+    for word in cell.locator(".tm-verdict span[title] > span:not([aria-hidden])").all():
+        box = word.bounding_box()
+        assert box["width"] <= 1 and box["height"] <= 1, box
+    shots(cell, "check-failed")
+
+    # The student fixes the function and saves, but runs only the check.
+    page.evaluate(
+        """(source) => {
+          const nb = window.jupyterapp.shell.currentWidget.content;
+          nb.widgets[1].model.sharedModel.setSource(source);
+        }""",
+        FIXED,
+    )
+    page.evaluate("() => window.jupyterapp.commands.execute('docmanager:save')")
+    page.wait_for_function(
+        "() => !window.jupyterapp.shell.currentWidget.context.model.dirty", timeout=30_000
+    )
+    stale = verdict_of(run_cell_at(page, 2))
+    assert stale.splitlines()[1].startswith(
+        "  ✗ 0/1  re-run the cell that defines `joint_angle`: it was edited after it ran as In ["
+    ), stale
+    assert "stepz" not in stale
+    shots(cell, "check-re-run")
+
+    # Run, the fixed function passes: a green mark that says "passed".
+    run_cell_at(page, 1)
+    assert verdict_of(run_cell_at(page, 2)).splitlines()[0] == "Exercise 1.1: 1/1"
+    assert mark_colours(page, 2) == [["✓", "rgb(27, 94, 32)", "✓passed"]]
+    shots(cell, "check-passed")
+    assert page.console.errors == []
