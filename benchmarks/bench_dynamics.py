@@ -5,12 +5,17 @@ faster per configuration than roboticstoolbox's ``rne`` on the same batch, equal
 to 1e-9 N m; the SymPy derivation of the equations of motion in <= 10 s. The
 derivation and the first compile run in fresh processes (SymPy caches).
 
-Both inverse dynamics run on the whole batch, in turns, best of 9 calls each,
-by the wall clock and by CPU time (the machine may be busy).
+Both inverse dynamics run on the whole batch, side by side: 5 rounds, in
+each round each function's best of 3 calls by the wall clock and by this
+thread's CPU time; the figures are the medians of the 5 rounds, with the load
+average before and after (the machine may be busy: the CPU-time ratio is the
+one other processes disturb least). The fresh-process timings give wall and
+CPU seconds.
 
     python -m benchmarks.bench_dynamics
 """
 
+import os
 import subprocess
 import sys
 import time
@@ -38,9 +43,13 @@ FRESH = {
 
 
 def fresh_seconds(name):
-    code = f"import time; {FRESH[name]}; print(time.perf_counter() - t)"
+    """(wall, CPU) seconds of FRESH[name] in a new interpreter."""
+    start = "t, c = time.perf_counter(), time.process_time()"
+    code = FRESH[name].replace("t = time.perf_counter()", start)
+    code = f"import time; {code}; print(time.perf_counter() - t, time.process_time() - c)"
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(run.stdout)
+    wall, cpu = map(float, run.stdout.split())
+    return wall, cpu
 
 
 def per_config(fn, repeat):
@@ -71,12 +80,17 @@ def main():
         "  the lambdified SymPy form": lambda: dynamics._sympy_inverse_dynamics(q, qd, qdd),
         "roboticstoolbox rne": lambda: robot.rne(q, qd, qdd),
     }
-    best = {name: [np.inf, np.inf] for name in runs}
-    for _ in range(3):
+    load = os.getloadavg()
+    rounds = {name: [] for name in runs}
+    for _ in range(5):
         for name, fn in runs.items():
-            wall, cpu = per_config(fn, 3)
-            best[name] = [min(best[name][0], wall), min(best[name][1], cpu)]
-    print(f"inverse dynamics, {N_CONFIGS:,} configurations in one call (per configuration):")
+            rounds[name].append(per_config(fn, 3))
+    best = {name: np.median(np.array(r), axis=0) for name, r in rounds.items()}
+    ratios = np.array(rounds["roboticstoolbox rne"]) / np.array(
+        rounds["tmlib.dynamics.inverse_dynamics"]
+    )
+    print(f"inverse dynamics, {N_CONFIGS:,} configurations in one call (per configuration,")
+    print("median of 5 side-by-side rounds, each the best of 3 calls):")
     print(f"  {'':34s} {'wall':>9s} {'CPU':>9s}")
     for name, (wall, cpu) in best.items():
         print(f"  {name:34s} {wall * 1e6:6.3f} us {cpu * 1e6:6.3f} us")
@@ -88,6 +102,10 @@ def main():
         f"  speed-up over rne {w_peer / w_ours:5.1f}x wall, {c_peer / c_ours:5.1f}x CPU"
         f" (goal >= 10x); largest difference {err:.1e} N m (goal <= 1e-9)"
     )
+    print(
+        f"  the 5 rounds' CPU speed-ups {' '.join(f'{x:.1f}' for x in ratios[:, 1])};"
+        f" load average {load[0]:.1f} before, {os.getloadavg()[0]:.1f} after"
+    )
     print(f"  largest difference from the lambdified SymPy form {err_sympy:.1e} N m")
     prog = dynamics._fast(arm_data.DEFAULT)
     print(
@@ -95,8 +113,10 @@ def main():
         f" {prog.n_ops} ufunc calls over (N,) columns"
     )
     print("SymPy, each in a fresh interpreter (s):")
+    print(f"  {'':34s} {'wall':>7s} {'CPU':>7s}")
     for name in FRESH:
-        print(f"  {name:34s} {fresh_seconds(name):7.2f}")
+        wall, cpu = fresh_seconds(name)
+        print(f"  {name:34s} {wall:7.2f} {cpu:7.2f}")
     print("  goal: the derivation <= 10 s")
 
 
