@@ -100,7 +100,7 @@ class JobRunner:
     (None if it never ran), ``error`` a message if it failed, ``plan`` the plan.
 
     >>> from tmlib import Teachmover
-    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--", pose="Cal Pt--") as arm:
+    >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt--") as arm:
     ...     runner = JobRunner(arm, [[(5, -1), (5, 1)]]).start()   # a 2 in line
     ...     runner.wait()
     >>> print(runner.summary())
