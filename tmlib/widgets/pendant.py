@@ -357,7 +357,7 @@ class PendantModel:
         """``arm.cart_disp()`` by name: x, y, z (in), pitch, roll (deg), grip (in).
 
         >>> from tmlib.client import Teachmover
-        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt", pose="Cal Pt") as arm:
+        >>> with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
         ...     {k: round(v, 2) + 0.0 for k, v in PendantModel(arm).readout().items()}
         {'x': 5.0, 'y': 0.0, 'z': 0.0, 'pitch': -90.0, 'roll': 0.0, 'grip': 0.0}
         """
