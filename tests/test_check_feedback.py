@@ -6,7 +6,8 @@ JupyterLab saves it (each code cell's source and execution count) and run the
 cells in the kernel. Covered: a function whose cell was edited but not run
 again ("re-run the cell that defines ..."), a name whose cell never ran, the
 kernel of another session or of the grader (nothing claimed, nothing crashes),
-and the verdict's colours with its words for a screen reader.
+and the verdict's colours with its words for a screen reader. Last, every check
+cell of the course's notebooks has its code collapsed.
 """
 
 from __future__ import annotations
@@ -219,3 +220,21 @@ def test_the_verdict_is_in_colour_with_words_for_a_screen_reader(kernel):
     for _, colour, *_ in marks:  # where the theme gives no colour, ours reads on white
         assert contrast(colour, "#ffffff") >= 4.5, colour
     assert "the hand motor&#x27;s move is 300, not the right value" in page
+
+
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name[:2] for p in NOTEBOOKS])
+def test_every_check_cell_has_its_code_collapsed(path):
+    # JupyterLab shows a cell with metadata.jupyter.source_hidden as a placeholder: the
+    # student sees the verdict, not the grading code and its named mistakes' answers.
+    from tmlib.course.notebook import exercise_calls
+
+    nb = nbformat.read(path, as_version=4)
+    checks = [
+        i for i, c in enumerate(nb.cells) if c.cell_type == "code" and exercise_calls(c.source)
+    ]
+    assert checks, f"{path.name} has no check cells"
+    shown = [i for i in checks if not nb.cells[i].metadata.get("jupyter", {}).get("source_hidden")]
+    assert shown == [], f"{path.name}: check cells {shown} show their code"
