@@ -51,6 +51,13 @@ def test_every_public_name_has_one_home():
         assert len(homes) == 1 and getattr(homes[0], name) is obj, name
 
 
+def test_the_package_lists_every_name_of_its_modules():
+    # the package repeats loop's names so that `import tmlib.speed` loads no serial line:
+    # the two lists must not drift apart
+    for m in (speed.audio, controllers, fuzzy, speed.plots, speed.loop):
+        assert set(m.__all__) <= set(speed.__all__), m.__name__
+
+
 def test_audio_controllers_and_fuzzy_import_nothing_of_the_serial_line():
     serial = "{'serial', 'tmlib.client', 'tmlib.sim', 'tmlib.speed.loop'}"
     code = f"import sys, tmlib.speed, tmlib.fuzzy; print(sorted({serial} & set(sys.modules)))"
