@@ -43,6 +43,7 @@ MODULES = [
     "tmlib.drawing.registry",
     "tmlib.viz",
     "tmlib.viz.describe",
+    "tmlib.viz.js",
     "tmlib.widgets",
     "tmlib.widgets.a11y",
     "tmlib.course",

@@ -36,6 +36,7 @@ import traitlets
 
 from ..drawing import LETTER, SHAPES, check_reachable, place
 from ..errors import BadValue
+from ..viz.js import STYLE_ONCE
 from ..widgets import JobRunner, SketchCanvas, SketchModel, route_event, stop_arm
 from ..widgets.ui import sheet_view
 from .pictures import PICTURES, outline_svg
@@ -79,17 +80,12 @@ body, .jp-Notebook, .jp-Cell, .jp-OutputArea-output { padding: 0 !important; }
 .tm-kiosk-CLEAR { height: 70px; font-size: 24px; }
 """
 
-BUTTONS_ESM = r"""
-function style(css) {
-  if (document.getElementById("tm-kiosk-style")) return;
-  const s = document.createElement("style");
-  s.id = "tm-kiosk-style";
-  s.textContent = css;
-  document.head.appendChild(s);
-}
+BUTTONS_ESM = (
+    STYLE_ONCE
+    + r"""
 
 function render({ model, el }) {
-  style(model.get("css"));
+  styleOnce("tm-kiosk-style", model.get("css"));
   const box = document.createElement("div");
   box.className = "tm-kiosk-buttons tm-kiosk-" + model.get("direction");
   el.appendChild(box);
@@ -132,6 +128,7 @@ function render({ model, el }) {
 
 export default { render };
 """
+)
 
 STATUS_ESM = r"""
 function render({ model, el }) {

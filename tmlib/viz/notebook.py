@@ -48,6 +48,7 @@ import ipywidgets
 import traitlets
 
 from .commands import SceneState
+from .js import STYLE_ONCE
 from .windows import viewer_js
 
 __all__ = ["NotebookWindow", "ViewerBundle", "viewer_bundle", "SPEAK_GAP_S"]
@@ -62,7 +63,9 @@ PREFERRED_WIDTH = "280px"
 #: The least time between two writes of a view's text alternative (seconds).
 SPEAK_GAP_S = 1.5
 
-_ESM = r"""
+_ESM = (
+    STYLE_ONCE
+    + r"""
 const LOAD_TIMEOUT_MS = __LOAD_TIMEOUT_S__ * 1000;
 const MIN_WIDTH_PX = __MIN_WIDTH_PX__;
 const NOT_FOUND_MS = 5000;  // a page that is restoring its widgets registers them one by one
@@ -73,13 +76,6 @@ const CSS = ".tm-no-controls .dg.main, .tm-no-controls .dg.ac { display: none !i
   "border: 0; overflow: hidden; clip: rect(0 0 0 0); clip-path: inset(50%); " +
   "white-space: nowrap; }";
 
-function style() {  // once per page
-  if (document.getElementById("tm-view-style")) return;
-  const sheet = document.createElement("style");
-  sheet.id = "tm-view-style";
-  sheet.textContent = CSS;
-  document.head.appendChild(sheet);
-}
 
 // The text alternative: a polite live region that follows the arm, stepping through
 // each animation's timeline ([seconds, text] pairs) on the page's clock, and written
@@ -213,7 +209,7 @@ function sceneOf(model) {
 }
 
 function render({ model, el }) {
-  style();
+  styleOnce("tm-view-style", CSS);
   el.classList.add("tm-view-widget");
   if (!model.get("controls")) el.classList.add("tm-no-controls");
   const pane = document.createElement("div");  // the viewer puts its menu in the pane
@@ -325,6 +321,7 @@ function render({ model, el }) {
 
 export default { render };
 """
+)
 _ESM = _ESM.replace("__LOAD_TIMEOUT_S__", str(LOAD_TIMEOUT_S))
 _ESM = _ESM.replace("__MIN_WIDTH_PX__", str(MIN_WIDTH_PX))
 _ESM = _ESM.replace("__SPEAK_GAP_S__", str(SPEAK_GAP_S))

@@ -33,6 +33,8 @@ import anywidget
 import ipywidgets
 import traitlets
 
+from ..viz.js import STYLE_ONCE
+
 __all__ = ["AccessibleNames", "accessible_names", "FOCUS_CSS", "ROOT_CLASS"]
 
 #: The class of the box whose controls an ``AccessibleNames`` inside it names.
@@ -53,22 +55,17 @@ FOCUS_CSS = f"""
 }}
 """
 
-_ESM = r"""
+_ESM = (
+    STYLE_ONCE
+    + r"""
 const CSS = __CSS__;
 const ROOT = __ROOT__;
 
-function style() {  // once per page
-  if (document.getElementById("tm-a11y-style")) return;
-  const sheet = document.createElement("style");
-  sheet.id = "tm-a11y-style";
-  sheet.textContent = CSS;
-  document.head.appendChild(sheet);
-}
 
 function render({ model, el }) {
   el.dataset.tm = "a11y";
   el.dataset.named = "0";
-  style();
+  styleOnce("tm-a11y-style", CSS);
   let observer = null, closed = false;
 
   function name(root) {
@@ -109,6 +106,7 @@ function render({ model, el }) {
 
 export default { render };
 """
+)
 _ESM = _ESM.replace("__CSS__", json.dumps(FOCUS_CSS)).replace("__ROOT__", json.dumps(ROOT_CLASS))
 
 

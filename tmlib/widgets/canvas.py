@@ -27,6 +27,8 @@ from __future__ import annotations
 import anywidget
 import traitlets
 
+from ..viz.js import STYLE_ONCE
+
 __all__ = ["SketchCanvas", "CANVAS_ESM", "KEYBOARD_HELP"]
 
 #: What the line under the sheet says about the keys.
@@ -35,7 +37,9 @@ KEYBOARD_HELP = (
     "Space or Enter puts the pen down, then adds a point; Escape lifts the pen."
 )
 
-CANVAS_ESM = r"""
+CANVAS_ESM = (
+    STYLE_ONCE
+    + r"""
 const STEP_IN = 0.1, BIG_STEP_IN = 1;  // inches a press of an arrow key moves the cross
 const MOVES = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
 let made = 0;  // views made on this page: each gets ids of its own
@@ -44,17 +48,10 @@ let made = 0;  // views made on this page: each gets ids of its own
 const FOCUS =
   ".tm-sketch-canvas:focus-visible { outline: 3px solid #0b57d0; outline-offset: -3px; }";
 
-function style() {  // once per page
-  if (document.getElementById("tm-sketch-style")) return;
-  const sheet = document.createElement("style");
-  sheet.id = "tm-sketch-style";
-  sheet.textContent = FOCUS;
-  document.head.appendChild(sheet);
-}
 
 function render({ model, el }) {
   const id = "tm-sketch-" + ++made;
-  style();
+  styleOnce("tm-sketch-style", FOCUS);
   const canvas = document.createElement("canvas");
   canvas.dataset.tm = "sketch-canvas";
   canvas.className = "tm-sketch-canvas";
@@ -299,6 +296,7 @@ function render({ model, el }) {
 
 export default { render };
 """
+)
 
 
 class SketchCanvas(anywidget.AnyWidget):
