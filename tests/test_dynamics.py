@@ -141,6 +141,15 @@ def test_no_ramp_loses_steps_at_the_start_not_on_the_way():
     assert dynamics.shortest_time(calpt, up, profile="scurve") > t * 0.9
 
 
+def test_a_trapezoids_worst_instant_is_not_missed_by_the_grid():
+    # the end of a ramp (full rate, full acceleration) falls between grid points for most n:
+    # the shortest time must not depend on how coarse the grid is, nor land on it (n = 201)
+    calpt, up = [0, -522, 1159, 384, 384, 1159], [0, -300, 0, 0, 0, 0]
+    fine = dynamics.shortest_time(calpt, up, n=20_001)
+    for n in (50, 200, 201):
+        assert dynamics.shortest_time(calpt, up, n=n) == pytest.approx(fine, rel=1e-6), n
+
+
 def test_profiles_reach_the_end():
     for profile in (dynamics.trapezoid, dynamics.scurve):
         t = np.linspace(0, 2.0, 2001)

@@ -1310,7 +1310,11 @@ def scurve(t, duration, ramp=0.25):
 
 
 def _profile_margin(start, delta, duration, profile, ramp, p, n):
-    t = np.linspace(0.0, duration, n)
+    # n even samples, and the last instant inside each ramp: there a trapezoid's rate is at
+    # its peak while its acceleration is still whole, the worst instant, which a grid misses
+    ta = ramp * duration
+    corners = [np.nextafter(ta, 0.0), np.nextafter(duration - ta, duration)]
+    t = np.sort(np.concatenate([np.linspace(0.0, duration, n), corners]))
     s, sd, sdd = profile(t, duration, ramp)
     steps = start + s[:, None] * delta
     q0, q1 = steps_to_dh(start), steps_to_dh(start + delta)
@@ -1330,7 +1334,7 @@ def shortest_time(start, delta, params=None, profile="trapezoid", ramp=0.25, n=2
 
     >>> calpt = [0, -522, 1159, 384, 384, 1159]
     >>> t = shortest_time(calpt, [300, 0, 0, 0, 0, 0])
-    >>> t < protocol.move_time(200, [300, 0, 0, 0, 0, 0])   # a ramp beats the SP model
+    >>> t < protocol.move_time(200, [300, 0, 0, 0, 0, 0])   # faster than SP 200's constant rate
     True
     """
     p = _params(params)
