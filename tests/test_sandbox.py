@@ -429,8 +429,10 @@ def test_the_kernel_runs_notebook_01(tmp_path):
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     assert any("image/png" in o.get("data", {}) for o in outputs)  # matplotlib drew
-    printed = "".join(o.get("text", "") for o in outputs)
-    assert "Exercise" in printed  # the checks ran and spoke (tmlib.course.check)
+    # the checks ran and spoke (tmlib.course.check): their verdicts are display outputs in a
+    # kernel (coloured HTML with a plain-text form), the rest of the notebook prints
+    said = "".join(o.get("text", "") + o.get("data", {}).get("text/plain", "") for o in outputs)
+    assert "Exercise 1.1" in said and "Exercise 1.5" in said
 
 
 if __name__ == "__main__":
