@@ -33,6 +33,14 @@ from . import notebook as _notebook
 
 PROG = "tmlib-course"  #: the command's name in its messages (``tmlib course`` through ``tmlib``)
 
+# The commands that write files from the instructor's notebooks (SRC OUT_DIR): what each
+# calls, and the line it prints for every file written.
+_WRITERS = {
+    "release": (_notebook.release, "released {}"),
+    "key": (_notebook.write_keys, "key written to {}"),
+    "nbgrader": (_notebook.write_nbgrader_sources, "nbgrader source written to {}"),
+}
+
 
 def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -120,32 +128,15 @@ def main(argv=None, prog: str = PROG) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     args = _parser(prog).parse_args(argv)
     name = f"{prog} {args.command}"
-    if args.command == "release":
+    if args.command in _WRITERS:
+        write, said = _WRITERS[args.command]
         try:
-            written = _notebook.release(args.src, args.out_dir)
+            written = write(args.src, args.out_dir)
         except (ValueError, OSError) as e:
             print(f"{name}: {e}", file=sys.stderr)
             return 1
         for path in written:
-            print(f"released {path}")
-        return 0
-    if args.command == "key":
-        try:
-            written = _notebook.write_keys(args.src, args.out_dir)
-        except (ValueError, OSError) as e:
-            print(f"{name}: {e}", file=sys.stderr)
-            return 1
-        for path in written:
-            print(f"key written to {path}")
-        return 0
-    if args.command == "nbgrader":
-        try:
-            written = _notebook.write_nbgrader_sources(args.src, args.out_dir)
-        except (ValueError, OSError) as e:
-            print(f"{name}: {e}", file=sys.stderr)
-            return 1
-        for path in written:
-            print(f"nbgrader source written to {path}")
+            print(said.format(path))
         return 0
     if args.command == "autograder":
         from . import autograder
