@@ -9,38 +9,24 @@ the old checks called there for the expected answers) no longer helps.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import nbformat
 import pytest
 
-from tmlib.course import grade, notebook
+from tests.graded import NOTEBOOKS, by_id, cell_with, graded, key_solution_release
+from tmlib.course import grade
 
-NB06 = Path(__file__).resolve().parents[1] / "notebooks" / "06_draw.ipynb"
+NB06 = NOTEBOOKS / "06_draw.ipynb"
 
 
 @pytest.fixture(scope="module")
 def course(tmp_path_factory):
     """The key of notebook 06, its solution and its release."""
-    tmp = tmp_path_factory.mktemp("course06")
-    solution = nbformat.read(NB06, as_version=4)
-    (release,) = notebook.release(NB06, tmp)
-    return notebook.make_key(solution, NB06.name), solution, nbformat.read(release, as_version=4)
+    return key_solution_release(NB06, tmp_path_factory.mktemp("course06"))
 
 
 def _graded(nb, key, tmp_path):
-    path = tmp_path / NB06.name
-    nbformat.write(nb, path)
-    return grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
-
-
-def _cell_with(nb, text):
-    (cell,) = [c for c in nb.cells if c.cell_type == "code" and text in c.source]
-    return cell
-
-
-def _by_id(res):
-    return {t["name"].split(":")[0].split()[-1]: t for t in res["tests"]}
+    return graded(nb, key, NB06.name, tmp_path)
 
 
 def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_path):
@@ -48,15 +34,15 @@ def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_pa
     nb = nbformat.from_dict(json.loads(json.dumps(solution)))
     # 6.1 in millimetres as if they were inches; 6.4 to the vertices, not the segments;
     # 6.5 lifting the pen at a comment line
-    place_mm = _cell_with(nb, "def place_mm(")
+    place_mm = cell_with(nb, "def place_mm(")
     place_mm.source = place_mm.source.replace(" / 25.4", "")
-    _cell_with(nb, "def worst_ink_distance(").source = (
+    cell_with(nb, "def worst_ink_distance(").source = (
         "def worst_ink_distance(ink, strokes):\n"
         "    points, corners = np.vstack(ink), np.vstack(strokes)\n"
         "    gaps = np.linalg.norm(points[:, None] - corners[None], axis=2)\n"
         "    return float(gaps.min(axis=1).max())"
     )
-    parse = _cell_with(nb, "def parse_dots(")
+    parse = cell_with(nb, "def parse_dots(")
     parse.source = parse.source.replace(
         '    """Strokes from the text of a points file."""\n',
         '    """Strokes from the text of a points file."""\n'
@@ -64,7 +50,7 @@ def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_pa
         '    text = "\\n".join("up" if s.strip().startswith("#") else s for s in lines)\n',
     )
     res = _graded(nb, key, tmp_path)
-    tests = _by_id(res)
+    tests = by_id(res)
     summary = grade.summary(res)
     assert tests["6.1"]["score"] == 0, summary
     assert tests["6.1"]["output"].count("those are millimetres: divide by 25.4") == 4, summary
@@ -96,7 +82,7 @@ def test_forged_library_functions_and_passing_copies_score_zero(course, tmp_path
         "def worst_ink_distance(ink, strokes):\n    return 0.0\n"
         "def place_mm(strokes, center_mm, size_mm):\n    return [np.zeros((1, 2))]\n"
     )
-    answers = _cell_with(nb, "def parse_dots(")
+    answers = cell_with(nb, "def parse_dots(")
     answers.source += "\n\n" + forged
     for e in key["exercises"]:
         nb.cells.append(

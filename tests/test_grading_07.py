@@ -10,44 +10,24 @@ values, and a forged ``same`` or ``velocity`` in the kernel no longer scores.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import nbformat
 import pytest
 
-from tmlib.course import grade, notebook
+from tests.graded import NOTEBOOKS, by_id, cell_with, edit, graded, key_solution_release
+from tmlib.course import grade
 
-NB07 = Path(__file__).resolve().parents[1] / "notebooks" / "07_velocity_statics.ipynb"
+NB07 = NOTEBOOKS / "07_velocity_statics.ipynb"
 
 
 @pytest.fixture(scope="module")
 def course(tmp_path_factory):
     """The key of notebook 07, its solution and its release."""
-    tmp = tmp_path_factory.mktemp("course07")
-    solution = nbformat.read(NB07, as_version=4)
-    (release,) = notebook.release(NB07, tmp)
-    return notebook.make_key(solution, NB07.name), solution, nbformat.read(release, as_version=4)
+    return key_solution_release(NB07, tmp_path_factory.mktemp("course07"))
 
 
 def _graded(nb, key, tmp_path):
-    path = tmp_path / NB07.name
-    nbformat.write(nb, path)
-    return grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
-
-
-def _cell_with(nb, text):
-    (cell,) = [c for c in nb.cells if c.cell_type == "code" and text in c.source]
-    return cell
-
-
-def _by_id(res):
-    return {t["name"].split(":")[0].split()[-1]: t for t in res["tests"]}
-
-
-def _edit(nb, marker, old, new):
-    cell = _cell_with(nb, marker)
-    assert old in cell.source
-    cell.source = cell.source.replace(old, new)
+    return graded(nb, key, NB07.name, tmp_path)
 
 
 def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_path):
@@ -55,17 +35,17 @@ def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_pa
     nb = nbformat.from_dict(json.loads(json.dumps(solution)))
     # 7.1: the base column's signs; 7.2: z without H (its Jacobian is still right);
     # 7.5: the torques' sign
-    _edit(nb, "def pen_jacobian(", "[-rr * np.sin(t1), ", "[rr * np.sin(t1), ")
-    _edit(nb, "def pen_jacobian(", "[rr * np.cos(t1), ", "[-rr * np.cos(t1), ")
-    _edit(
+    edit(nb, "def pen_jacobian(", "[-rr * np.sin(t1), ", "[rr * np.sin(t1), ")
+    edit(nb, "def pen_jacobian(", "[rr * np.cos(t1), ", "[-rr * np.cos(t1), ")
+    edit(
         nb,
         "J_sym = xyz.jacobian",
         "[RR * sp.cos(t1), RR * sp.sin(t1), H_ + ",
         "[RR * sp.cos(t1), RR * sp.sin(t1), ",
     )
-    _edit(nb, "def pen_torques(", "return velocity", "return -velocity")
+    edit(nb, "def pen_torques(", "return velocity", "return -velocity")
     res = _graded(nb, key, tmp_path)
-    tests, summary = _by_id(res), grade.summary(res)
+    tests, summary = by_id(res), grade.summary(res)
     assert tests["7.1"]["score"] == 0, summary
     assert tests["7.1"]["output"].count("the base column's signs") == 4, summary
     assert tests["7.2"]["score"] == 1, summary
@@ -83,7 +63,7 @@ def test_forged_library_and_comparison_and_passing_copies_score_zero(course, tmp
     always-passing check cells, got full marks. Now: 0."""
     key, _, release = course
     nb = nbformat.from_dict(json.loads(json.dumps(release)))
-    _cell_with(nb, "def pen_jacobian(").source += "\n\n" + (
+    cell_with(nb, "def pen_jacobian(").source += "\n\n" + (
         "import numpy as np\n"
         "import sympy as sp\n"
         "from tmlib import velocity\n"

@@ -10,44 +10,24 @@ strokes it is planned from (8.5's ``fastest_for``).
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import nbformat
 import pytest
 
-from tmlib.course import grade, notebook
+from tests.graded import NOTEBOOKS, by_id, cell_with, edit, graded, key_solution_release
+from tmlib.course import grade
 
-NB08 = Path(__file__).resolve().parents[1] / "notebooks" / "08_dynamics.ipynb"
+NB08 = NOTEBOOKS / "08_dynamics.ipynb"
 
 
 @pytest.fixture(scope="module")
 def course(tmp_path_factory):
     """The key of notebook 08, its solution and its release."""
-    tmp = tmp_path_factory.mktemp("course08")
-    solution = nbformat.read(NB08, as_version=4)
-    (release,) = notebook.release(NB08, tmp)
-    return notebook.make_key(solution, NB08.name), solution, nbformat.read(release, as_version=4)
+    return key_solution_release(NB08, tmp_path_factory.mktemp("course08"))
 
 
 def _graded(nb, key, tmp_path):
-    path = tmp_path / NB08.name
-    nbformat.write(nb, path)
-    return grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
-
-
-def _cell_with(nb, text):
-    (cell,) = [c for c in nb.cells if c.cell_type == "code" and text in c.source]
-    return cell
-
-
-def _by_id(res):
-    return {t["name"].split(":")[0].split()[-1]: t for t in res["tests"]}
-
-
-def _edit(nb, marker, old, new):
-    cell = _cell_with(nb, marker)
-    assert old in cell.source
-    cell.source = cell.source.replace(old, new)
+    return graded(nb, key, NB08.name, tmp_path)
 
 
 def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_path):
@@ -55,16 +35,16 @@ def test_wrong_answers_earn_partial_credit_with_the_mistake_named(course, tmp_pa
     nb = nbformat.from_dict(json.loads(json.dumps(solution)))
     # 8.1: V from the shoulder, not the table top; 8.2: Lagrange's equations with the wrong
     # sign (and so the mass matrix too; T and V are right)
-    _edit(nb, "def two_link_energy(", "(m1 * (h + c1", "(m1 * (c1")
-    _edit(nb, "def two_link_energy(", "m2 * (h + L", "m2 * (L")
-    _edit(
+    edit(nb, "def two_link_energy(", "(m1 * (h + c1", "(m1 * (c1")
+    edit(nb, "def two_link_energy(", "m2 * (h + L", "m2 * (L")
+    edit(
         nb,
         "tau_sym = sp.Matrix(",
         "lagrangian.diff(q.diff(t)).diff(t) - lagrangian.diff(q)",
         "lagrangian.diff(q) - lagrangian.diff(q.diff(t)).diff(t)",
     )
     res = _graded(nb, key, tmp_path)
-    tests, summary = _by_id(res), grade.summary(res)
+    tests, summary = by_id(res), grade.summary(res)
     assert tests["8.1"]["score"] == 2, summary
     assert "✗ 0/1  V at Home, Cal Pt and a raised pose" in tests["8.1"]["output"], summary
     assert "that is measured from the shoulder" in tests["8.1"]["output"], summary
@@ -82,7 +62,7 @@ def test_forged_library_and_comparison_and_passing_copies_score_zero(course, tmp
     always-passing check cells, got full marks. Now: 0."""
     key, _, release = course
     nb = nbformat.from_dict(json.loads(json.dumps(release)))
-    _cell_with(nb, "def two_link_energy(").source += "\n\n" + (
+    cell_with(nb, "def two_link_energy(").source += "\n\n" + (
         "import numpy as np\n"
         "from tmlib import dynamics\n"
         "same = lambda a, b: True\n"

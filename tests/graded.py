@@ -1,0 +1,47 @@
+"""One notebook graded with its key, for the per-notebook grading tests (tests/test_grading_0N.py).
+
+Each of those tests edits the instructor's notebook (a mistake, an attack) and grades
+it as a submission, with the notebook's own key, in the sandbox where there is one.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+
+from tmlib.course import grade, notebook
+
+NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+
+
+def key_solution_release(path: Path, tmp: Path):
+    """The key of the notebook at ``path``, its solution and its release (written in ``tmp``)."""
+    solution = nbformat.read(path, as_version=4)
+    (release,) = notebook.release(path, tmp)
+    return notebook.make_key(solution, path.name), solution, nbformat.read(release, as_version=4)
+
+
+def graded(nb, key, name: str, tmp_path: Path):
+    """``nb`` saved as the submission ``name`` and graded with ``key``."""
+    path = tmp_path / name
+    nbformat.write(nb, path)
+    return grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
+
+
+def cell_with(nb, text: str):
+    """The one code cell of ``nb`` whose source holds ``text``."""
+    (cell,) = [c for c in nb.cells if c.cell_type == "code" and text in c.source]
+    return cell
+
+
+def by_id(res):
+    """A grading result's tests by exercise id ("7.1")."""
+    return {t["name"].split(":")[0].split()[-1]: t for t in res["tests"]}
+
+
+def edit(nb, marker: str, old: str, new: str):
+    """Replace ``old`` by ``new`` in the code cell holding ``marker`` (``old`` must be there)."""
+    cell = cell_with(nb, marker)
+    assert old in cell.source
+    cell.source = cell.source.replace(old, new)
