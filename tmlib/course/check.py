@@ -60,6 +60,12 @@ older than the text of the cell that defines it (the cell was edited, and saved,
 but not run again) says "re-run the cell that defines `joint_angle`" instead of
 grading the old version; a name no cell has run yet says which cell to run.
 
+The numbers a notebook's exercises work with can be each student's own:
+``numbers = check.numbers(steps=(1000, draw.integers(600, 1400)))`` is the
+default, 1000, in a notebook, and the student's number in a per-student
+release, where the grader draws the same number itself
+(``tmlib.course.variants``); the checks then use ``numbers.steps``.
+
 When the environment variable ``TMLIB_COURSE_SCORES`` names a file (the grader
 sets it for checks that ask nothing, which still score in the student's
 kernel), every finished exercise appends one JSON line to it:
@@ -80,7 +86,9 @@ import traceback
 
 import numpy as np
 
-__all__ = ["SCORES_ENV", "Exercise", "exercise", "Stopped"]
+from .variants import Numbers, numbers
+
+__all__ = ["SCORES_ENV", "Exercise", "exercise", "Stopped", "Numbers", "numbers"]
 
 #: The environment variable naming the file the scores are appended to.
 SCORES_ENV = "TMLIB_COURSE_SCORES"
