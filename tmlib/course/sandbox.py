@@ -86,6 +86,7 @@ _TMLIB = "/opt/tmlib"  # the copied tmlib package's parent, first on sys.path
 _SOCKETS = "/run/kernel"  # the kernel's connection file and ZeroMQ sockets, inside
 _INSTALL_HINT = "bwrap is not installed: apt-get install bubblewrap"
 _WATCH_PERIOD = 0.2  # seconds between two looks at the sandbox's memory in all
+_PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096  # statm counts pages
 _READY_TIMEOUT = 120.0  # seconds for the kernel to answer: a loaded grading machine is slow
 _EXIT_TIMEOUT = 30.0  # seconds for a killed sandbox's processes to be gone
 _SCRATCH_MB = 256  # the size of each RAM disk the kernel may write to
@@ -545,11 +546,28 @@ class SandboxedKernel:
                 continue  # it has just ended
         return used
 
+    def _resident(self) -> int:
+        """An upper bound of ``memory()`` that is cheap to read: the processes'
+        resident sizes summed (a shared page counts once for each)."""
+        used = 0
+        for pid in self.pids():
+            try:
+                with open(f"/proc/{pid}/statm", "rb") as f:
+                    used += int(f.read().split()[1]) * _PAGE
+            except (OSError, ValueError, IndexError):
+                continue  # it has just ended
+        return used
+
     def _watch(self) -> None:
         """The memory limit of all processes together: each one's address space is
         limited, but a hundred forks each within it are not."""
         limit = self.memory_mb << 20
         while not self._ended.wait(_WATCH_PERIOD):
+            # PSS (smaps_rollup) costs the host ~2 ms a process to add up, five times a
+            # second for the whole run; it never exceeds the resident size, so it is
+            # only added up when the resident sizes together pass the limit
+            if self._resident() <= limit:
+                continue
             used = self.memory()
             if used > limit:
                 self.stopped = (
