@@ -6,6 +6,7 @@ the strokes with their own distance function.
 """
 
 import math
+import re
 import subprocess
 import sys
 
@@ -639,6 +640,124 @@ def test_a_tolerance_finer_than_the_half_steps_says_so():
         plan_drawing(place(SHAPES["square"]), tolerance=0.0005)
 
 
+def test_a_plan_says_how_many_moves_of_each_kind_for_how_many_strokes():
+    one = plan_drawing([[(6.0, 0.0), (7.0, 0.0)]])
+    kinds = [m.kind for m in one.moves]
+    counts = ", ".join(f"{kinds.count(k)} {k}" for k in ("travel", "lower", "draw", "lift"))
+    worst = max(m.deviation for m in one.moves if m.kind != "travel")
+    assert repr(one) == f"<Plan: {len(kinds)} moves ({counts}) for 1 stroke, within {worst:.4f} in>"
+    two = plan_drawing([[(6.0, 0.0), (7.0, 0.0)], [(6.0, 1.0)]])
+    assert repr(two).startswith(f"<Plan: {len(two.moves)} moves (3 travel, 2 lower, ")
+    assert " for 2 strokes, within " in repr(two)
+
+
+def test_a_tolerance_the_half_steps_cannot_meet_names_the_point_and_the_real_miss():
+    """The message names where the move starts, where it fails and how far the nearest
+    registers put the pen from that point, measured here with cart_disp."""
+    with pytest.raises(Unreachable) as caught:
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], tolerance=0.002)
+    message = str(caught.value)
+    found = re.fullmatch(
+        r"lowering onto stroke 0: no move from \((.*)\) in stays within the tolerance 0\.002 "
+        r"in: at \((.*)\) the nearest half-step registers already put the pen (\S+) in away "
+        rf"\(the arm's resolution is about {arm.RESOLUTION} in\)",
+        message,
+    )
+    assert found, message
+    start, there = (np.array([float(c) for c in g.split(", ")]) for g in found.groups()[:2])
+    # the pen on its way down onto the stroke's first point, 0.05 in (the spacing) apart
+    assert start == pytest.approx([6, 0, 0.05]) and there == pytest.approx([6, 0, 0])
+    miss = np.linalg.norm(cart_disp(nearest_registers(pen_poses([there])[0]))[:3] - there)
+    assert float(found.group(3)) == pytest.approx(miss, abs=5e-5)
+    assert 0.002 < miss < arm.RESOLUTION
+
+
+@pytest.mark.parametrize("spacing", [0.0, -0.05, math.inf, math.nan])
+def test_a_spacing_that_is_not_a_positive_number_of_inches_is_refused(spacing):
+    with pytest.raises(
+        ValueError, match=rf"^spacing must be a positive number of inches, got {spacing}$"
+    ):
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], spacing=spacing)
+    with pytest.raises(
+        ValueError, match=r"^tolerance must be a positive number of inches, got inf$"
+    ):
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], tolerance=math.inf)
+
+
+def test_a_coarse_spacing_still_draws_within_the_tolerance():
+    # candidates 0.2 in apart instead of 0.05: fewer to choose from, the same tolerance
+    plan = plan_drawing([[(6.0, -1.0), (6.0, 1.0)]], spacing=0.2)
+    assert plan.deviation <= TOL
+
+
+@pytest.mark.parametrize(
+    "registers, shape",
+    [(np.zeros(6), "(6,)"), (np.zeros((3, 5)), "(3, 5)"), (np.zeros((1, 6)), "(1, 6)")],
+)
+def test_interpolate_refuses_anything_but_two_or_more_rows_of_six(registers, shape):
+    with pytest.raises(
+        ValueError,
+        match=rf"^registers must be an \(n >= 2, 6\) array, got shape {re.escape(shape)}$",
+    ):
+        interpolate(registers)
+
+
+def test_interpolate_samples_each_move_evenly():
+    path = interpolate([[0, 0, 0, 0, 0, 0], [8, -4, 4, 0, 0, 4]], samples=5)
+    assert np.array_equal(path[0, :, 0], [0, 2, 4, 6, 8])
+    assert np.array_equal(path[0, :, 1], [0, -1, -2, -3, -4])
+    assert interpolate(np.zeros((4, 6))).shape == (3, planning._CHECK_SAMPLES, 6)
+
+
+def test_waypoint_deviations_takes_the_first_and_last_point_and_refuses_past_them():
+    pts = np.column_stack([np.full(5, 6.0), np.linspace(-0.2, 0.2, 5), np.zeros(5)])
+    regs = nearest_registers(pen_poses(pts))
+    assert waypoint_deviations(pts, regs, [0, 4]).shape == (1,)
+    assert waypoint_deviations(pts, regs, [1, 2, 3]).shape == (2,)
+    bad = {
+        "[-1  4]": [-1, 4],
+        "[0 5]": [0, 5],
+        "[0 2 2 4]": [0, 2, 2, 4],
+        "[0 3 2 4]": [0, 3, 2, 4],
+        "[3]": [3],
+    }
+    for s, w in bad.items():
+        with pytest.raises(
+            ValueError,
+            match=rf"^waypoints must be increasing indices into the points, got {re.escape(s)}$",
+        ):
+            waypoint_deviations(pts, regs, w)
+    for p, r in ((pts[:4], regs), (pts[:, :2], regs)):
+        with pytest.raises(
+            ValueError, match=r"^points must be \(n, 3\) and registers \(n, 6\), with the same n$"
+        ):
+            waypoint_deviations(p, r, [0, 3])
+
+
+def test_segment_distances_to_a_segment_of_no_length_is_to_its_point():
+    # a pen curve can pause (two samples at one point): the distance is to that point
+    p = np.array([[3.0, 4.0, 0.0], [0.0, 0.0, 2.0]])
+    a = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
+    b = np.array([[0.0, 0.0, 0.0], [10.0, 2.0, 0.0]])
+    d = planning.segment_distances(p, a, b)
+    assert d == pytest.approx(np.array([[5.0, math.hypot(7, 2)], [2.0, math.hypot(10, 2)]]))
+    # and in batches: (J, P, 3) points to (J, M, 3) segments
+    batch = planning.segment_distances(
+        np.stack([p, p + 1]), np.stack([a, a + 1]), np.stack([b, b + 1])
+    )
+    assert batch == pytest.approx(np.stack([d, d]))
+
+
+def test_segment_distances_along_inside_and_beyond_a_segment():
+    a, b = np.array([[1.0, 1.0, 1.0]]), np.array([[5.0, 1.0, 1.0]])
+    p = np.array(
+        [[3.0, 1.0, 4.0], [0.0, 1.0, 1.0], [7.0, 1.0, 1.0], [5.0, 4.0, 5.0], [2.0, 1.0, 1.0]]
+    )
+    expect = [3.0, 1.0, 2.0, 5.0, 0.0]
+    assert planning.segment_distances(p, a, b)[:, 0] == pytest.approx(expect, abs=1e-7)
+    assert planning.segment_distances(p, b, a)[:, 0] == pytest.approx(expect, abs=1e-7)
+
+
 # --- the floor no plan can beat on a straight line --------------------------------------
 
 
@@ -744,6 +863,67 @@ def test_plots_draw_every_stroke_and_every_move(plans):
     drawn = plan.counts()["draw"] + plan.counts()["travel"]
     assert len(ax.lines) == drawn + 3  # and the sheet's outline, the waypoints, the dots
     assert ax.xaxis_inverted()
+    plt.close("all")
+
+
+def test_the_plan_picture_draws_what_its_docstring_says():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
+
+    plan = plan_drawing(place([[(0, 0), (1, 0)], [(0, 1)]], size=0.5))
+    ax = plot_plan(plan)
+    outline, *moves, waypoints, dots = ax.lines
+    # the sheet's outline, closed, in grey
+    corners = LETTER.corners()
+    assert np.array_equal(outline.get_xydata(), np.vstack([corners, corners[:1]])[:, ::-1])
+    assert outline.get_linestyle() == "-" and to_rgba(outline.get_color())[:3] == (0.7,) * 3
+    # the pen path solid black and thicker than the dashed travel in the style's first colour
+    traced = plan.trace()
+    drawn = [k for k, m in enumerate(plan.moves) if m.kind in ("draw", "travel")]
+    assert len(moves) == len(drawn)
+    for line, k in zip(moves, drawn, strict=True):
+        assert np.allclose(line.get_xydata(), traced[k][:, [1, 0]])
+        if plan.moves[k].kind == "draw":
+            assert (line.get_color(), line.get_linestyle()) == ("k", "-")
+            pen_width = line.get_linewidth()
+        else:
+            assert (line.get_color(), line.get_linestyle()) == ("C0", "--")
+            travel_width = line.get_linewidth()
+    assert pen_width > travel_width
+    # the pen-down waypoints as dots of the second colour, a one-point stroke as a bigger black dot
+    down = traced[plan.pen_down][:, -1]
+    assert np.allclose(waypoints.get_xydata(), down[:, [1, 0]])
+    assert (waypoints.get_marker(), waypoints.get_color(), waypoints.get_linestyle()) == (
+        "o",
+        "C1",
+        "None",
+    )
+    assert np.allclose(dots.get_xydata(), [plan.strokes[1][0][::-1]])
+    assert (dots.get_marker(), dots.get_color(), dots.get_linestyle()) == ("o", "k", "None")
+    assert dots.get_markersize() > waypoints.get_markersize()
+    # the base, upright as seen from behind the arm
+    (base,) = ax.patches
+    assert base.center == (0, 0) and base.get_radius() == arm.BODY_RADIUS
+    assert ax.get_aspect() == 1.0 and ax.xaxis_inverted() and not ax.yaxis_inverted()
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("y (in)", "x (in)")
+    assert ax.get_title() == f"1 pen-down moves, {len(plan)} in all"
+    plt.close("all")
+
+
+def test_the_plan_picture_goes_on_the_axes_it_is_given_without_a_sheet_or_dots():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    _, ax = plt.subplots()
+    plan = plan_drawing(place([[(0, 0), (1, 0)]], size=0.5), start=None, park=None)
+    assert plot_plan(plan, ax=ax, sheet=None) is ax
+    # no outline and no dots: the draw move and its waypoint only
+    assert [line.get_color() for line in ax.lines] == ["k", "C1"]
     plt.close("all")
 
 
