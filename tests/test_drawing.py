@@ -808,6 +808,79 @@ def test_plan_starts_and_parks_where_it_is_told():
         plan_drawing(placed, start=[1.5, 0, 0, 0, 0, 0])
 
 
+#: Pen-down moves each picture of the menu takes at its default placement (the greedy
+#: longest step, then the wider search with other register vectors). A change that plans
+#: more moves is a regression of the planner's one aim; fewer is welcome (lower these).
+MENU_DRAW_MOVES = {
+    "circle": 28,
+    "square": 20,
+    "fish": 37,
+    "heart": 32,
+    "house": 29,
+    "palm tree": 28,
+}
+
+
+@pytest.mark.parametrize("name", MENU)
+def test_no_picture_of_the_menu_takes_more_pen_down_moves_than_it_did(plans, name):
+    assert plans[name].counts()["draw"] <= MENU_DRAW_MOVES[name]
+
+
+def test_a_named_start_or_park_holds_the_pen_at_the_plans_grip():
+    placed = place(SHAPES["square"], size=1)
+    opening = round(0.4 * arm.GRIP_STEPS_PER_INCH)
+    plan = plan_drawing(placed, grip=0.4, start="Home", park="Cal Pt")
+    assert plan.start == (0, 0, 0, 0, 0, opening)  # Home, with the pen in the hand
+    park = plan.registers[-1]
+    assert park[5] - park[2] == opening
+    assert cart_disp(park)[:3] == pytest.approx(arm.CARTESIAN_POSES["Cal Pt"][:3], abs=0.01)
+
+
+@pytest.mark.parametrize("what", ["start", "park"])
+@pytest.mark.parametrize(
+    "pose, shown",
+    [([1, 2, 3, 4, 5], "[1, 2, 3, 4, 5]"), (np.zeros(6), "array([0., 0., 0., 0., 0., 0.])")],
+)
+def test_a_start_or_park_that_is_not_six_integer_registers_is_refused_by_name(what, pose, shown):
+    names = re.escape(str(arm.POSE_NAMES))
+    with pytest.raises(
+        ValueError,
+        match=rf"^a {what} pose is a name {names} or 6 integer registers, got {re.escape(shown)}$",
+    ):
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], **{what: pose})
+
+
+def test_park_registers_that_would_open_the_hand_on_the_pen_are_refused():
+    cal = kinematics.named_pose_steps("Cal Pt")
+    message = (
+        "the park registers hold the hand 0.000 in open (J6 - J3 = 0), but grip=0.4 in "
+        "(148 half-steps): the plan would open or close the hand on the pen; pass the grip it holds"
+    )
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], grip=0.4, park=cal)
+    # one half-step of opening more is still the wrong grip
+    with pytest.raises(ValueError, match=r"hold the hand 0\.003 in open \(J6 - J3 = 1\)"):
+        plan_drawing([[(6.0, 0.0), (7.0, 0.0)]], park=cal + [0, 0, 0, 0, 0, 1])
+
+
+def test_a_start_or_park_whose_joint_move_goes_into_the_table_is_refused():
+    """From the pen near the base to a stroke far out, the joint move dips 1.26 in into the
+    table; the planner refuses it (and the way back to park) rather than plan it."""
+    near = cart_cmd([3, 0, 0.1, -90, 0, 0])
+    far = [[(12.0, 0.0), (12.3, 0.0)]]
+    with pytest.raises(
+        Unreachable,
+        match=r"^the move from the start to above stroke 0: it would take the hand down to "
+        r"z = -1\.\d{3} in, into the table$",
+    ):
+        plan_drawing(far, start=near)
+    with pytest.raises(
+        Unreachable,
+        match=r"^the move to the park pose: it would take the hand down to z = -1\.\d{3} in",
+    ):
+        plan_drawing(far, park=near)
+
+
 def test_an_unreachable_drawing_is_refused_naming_its_first_point():
     far = place(SHAPES["square"], center=(12, 0), size=3, sheet=None)
     with pytest.raises(Unreachable, match=r"^stroke 0, point 2 at \(13.5, -1.5\) in cannot"):
