@@ -222,6 +222,31 @@ def where_raised(tb) -> str:
     return f" ({where}line {last.lineno})"
 
 
+def _check_raised(tb) -> bool:
+    """Did the checking code itself raise, and not the student's?
+
+    It is when the error is raised in library code (tmlib, numpy) reached from
+    no code but the check cell's own (its helpers included). While grading, the
+    student's code runs in their kernel and its errors come back as
+    ``StudentError``, so there it is any library error. An error in the check
+    cell's own lines (unpacking an answer of the wrong shape) is the answer's.
+
+    >>> with exercise("0.10", points=1) as ex:
+    ...     ex.near(1.0, np.linalg.inv(np.zeros((2, 2)))[0, 0], msg="the answer")
+    Exercise 0.10: 0/1
+      ✗ 0/1  the check itself failed, not your code (LinAlgError: Singular matrix)
+    """
+    frames = traceback.extract_tb(tb)
+    if not frames or not _is_library(frames[-1].filename):
+        return False
+    own = frames[0].filename
+    return all(_is_library(f.filename) or f.filename == own for f in frames)
+
+
+def _is_library(filename: str) -> bool:
+    return os.path.abspath(filename).startswith(_LIBRARY_DIRS)
+
+
 class Exercise:
     """One exercise being checked: sub-checks add up to ``points``.
 
@@ -494,6 +519,8 @@ class Exercise:
             self.note = f"your code raised {error}"
         elif issubclass(kind, Stopped):
             self.note = f"stopped at the time limit before the checks finished ({error})"
+        elif issubclass(kind, Exception) and _check_raised(tb):
+            self.note = f"the check itself failed, not your code ({kind.__name__}: {error})"
         elif issubclass(kind, Exception):
             self.note = f"your code raised {kind.__name__}: {error}{where_raised(tb)}"
         else:  # KeyboardInterrupt (the grader's time limit, or the stop button), SystemExit
