@@ -19,8 +19,12 @@ Both scripts take their root from ``AUTOGRADER_ROOT`` (default ``/autograder``),
 so the bundle can be tried in any folder laid out like Gradescope's.
 
 The student's id comes from Gradescope's ``submission_metadata.json`` (its
-first user); it is recorded in the results' ``extra_data`` (``student``), for
-per-student variants to derive their seed from: never from the notebook.
+first user); it is recorded in the results' ``extra_data`` (``student``). For
+a notebook with per-student numbers (``tmlib.course.variants``) built with the
+course secret, the bundle holds the secret too (``secret.txt``, beside the key,
+which the sandboxed kernel never sees), and the grader draws the numbers of the
+student that user names (``student_field``: ``email`` by default, or
+Gradescope's user ``id``), never of anything in the notebook.
 
 >>> student_of({"id": 7, "users": [{"id": 123, "email": "ada@uni.edu", "name": "Ada"}]})
 {'id': '123', 'email': 'ada@uni.edu', 'name': 'Ada', 'submission': '7'}
@@ -42,12 +46,15 @@ from pathlib import Path
 
 from ..errors import BadValue
 
-__all__ = ["ROOT_ENV", "VISIBILITIES", "build", "student_of", "run"]
+__all__ = ["ROOT_ENV", "VISIBILITIES", "STUDENT_FIELDS", "build", "student_of", "run"]
 
 ROOT_ENV = "AUTOGRADER_ROOT"  #: the environment variable naming the autograder's root
 #: Gradescope's values for when a student sees a test's result.
 VISIBILITIES = ("visible", "after_due_date", "after_published", "hidden")
 _KEY = "key.json"
+_SECRET = "secret.txt"
+#: The fields of a Gradescope user that may be the roster's student id.
+STUDENT_FIELDS = ("email", "id")
 
 _SETUP = """\
 #!/usr/bin/env bash
@@ -117,11 +124,22 @@ def _build_wheel(folder: Path) -> Path:
     return wheels[0]
 
 
-def build(notebook, out, *, wheel=None, visibility: str = "visible") -> Path:
+def build(
+    notebook,
+    out,
+    *,
+    wheel=None,
+    visibility: str = "visible",
+    secret: str | None = None,
+    student_field: str = "email",
+) -> Path:
     """Write the autograder zip for instructor's notebook ``notebook`` to ``out``.
 
     ``wheel``: a tmlib wheel to bundle (default: one built from this checkout);
-    ``visibility``: when students see their results (one of ``VISIBILITIES``).
+    ``visibility``: when students see their results (one of ``VISIBILITIES``);
+    ``secret``: the course secret, for a notebook with per-student numbers
+    (without it every submission is graded with the default numbers);
+    ``student_field``: which of a Gradescope user's fields is the student's id.
     Returns the zip's path.
     """
     import nbformat
@@ -138,6 +156,17 @@ def build(notebook, out, *, wheel=None, visibility: str = "visible") -> Path:
     except ValueError as e:
         raise BadValue(f"{path.name}: {e}") from None
     key["visibility"] = visibility
+    if student_field not in STUDENT_FIELDS:
+        raise BadValue(
+            f"student_field must be one of {list(STUDENT_FIELDS)}, got {student_field!r}"
+        )
+    if secret is not None:
+        from .variants import seed
+
+        seed(secret, "probe", "probe.ipynb")  # refuses a secret too short
+    bundled_secret = secret if key.get("numbers") else None
+    if bundled_secret is not None:
+        key["student_field"] = student_field
     out = Path(out)
     if out.suffix != ".zip":
         raise BadValue(f"out must name a .zip file, got {str(out)!r}")
@@ -155,6 +184,8 @@ def build(notebook, out, *, wheel=None, visibility: str = "visible") -> Path:
             files = [(_KEY, json.dumps(key, indent=1, ensure_ascii=False) + "\n", 0o644)]
             files += [("constraints.txt", pins, 0o644)]
             files += [("setup.sh", _SETUP, 0o755), ("run_autograder", _RUN, 0o755)]
+            if bundled_secret is not None:
+                files += [(_SECRET, bundled_secret + "\n", 0o600)]
             for name, text, mode in files:
                 info = zipfile.ZipInfo(name, date_time=time.localtime()[:6])
                 info.external_attr = (0o100000 | mode) << 16  # its mode once unpacked
@@ -209,6 +240,15 @@ def run(root) -> Path:
     except (OSError, ValueError):
         metadata = None
     student = student_of(metadata)
+    field = key.get("student_field", "email")
+    try:
+        secret = (root / "source" / _SECRET).read_text(encoding="utf-8").strip()
+    except OSError:
+        secret = None
+    if secret is not None and len((metadata or {}).get("users") or []) > 1:
+        note_users = "A group submission: graded with the numbers of its first member."
+    else:
+        note_users = None
     notebooks = sorted((root / "submission").glob("*.ipynb"))
     chosen = [n for n in notebooks if n.name == key.get("notebook")] or notebooks
     note = None
@@ -217,16 +257,24 @@ def run(root) -> Path:
     if not notebooks:
         why = f"no notebook (.ipynb) was submitted: upload {key.get('notebook', 'the notebook')}"
         res = grade.results([_zero(e, why) for e in expected], why, 0.0)
+    elif secret is not None and not (student or {}).get(field):
+        why = (
+            f"not graded: submission_metadata.json names no student's {field}, which this "
+            f"notebook's numbers are drawn from"
+        )
+        res = grade.results([_zero(e, why) for e in expected], why, 0.0)
     else:
         try:
-            res = grade.grade_with_key(chosen[0], key)
+            who = student[field] if secret is not None else None
+            res = grade.grade_with_key(chosen[0], key, student=who, secret=secret)
         except grade.Refused as e:  # never grade outside the sandbox on the server
             why = f"not graded: {e}"
             res = grade.results([_zero(e_, why) for e_ in expected], why, 0.0)
-    if note:
-        res["output"] += f"\n{note}"
+    for said in (note, note_users):
+        if said:
+            res["output"] += f"\n{said}"
     extra = res.setdefault("extra_data", {})
-    extra["student"] = student  # what per-student variants derive their seed from
+    extra["student"] = student  # whose numbers were drawn, for a notebook with variants
     return grade.write_results(_visible(res, visibility), root / "results" / "results.json")
 
 

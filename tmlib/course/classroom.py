@@ -13,6 +13,11 @@ notebook in the student's folder, as Gradescope and most LMS exports lay
 them out). A roster (CSV with an ``id`` column) adds a row for each student
 who handed nothing in, and marks submissions from ids it does not list.
 
+Where the key has per-student numbers (``tmlib.course.variants``), each
+submission is graded with the numbers of the student its name says, drawn by
+its grader from the course ``secret`` (handed to it in its environment, never
+to the kernel); without a secret every one is graded with the defaults.
+
 >>> read_roster_text("id,name\\nab12,Ada\\ncd34,Carl\\n")
 ['ab12', 'cd34']
 """
@@ -32,7 +37,7 @@ from pathlib import Path
 
 from ..errors import BadValue
 
-__all__ = ["find_submissions", "read_roster", "read_roster_text", "grade_all"]
+__all__ = ["find_submissions", "folder_name", "read_roster", "read_roster_text", "grade_all"]
 
 _MARGIN = 120.0  # seconds a grader may run past its notebook's limit: kernel start, sandbox
 
@@ -70,18 +75,31 @@ def find_submissions(folder) -> dict[str, Path]:
     return found
 
 
-def _safe_id(student: str) -> str:
+def folder_name(student: str) -> str:
+    """The folder a student's files go in: their id, with what a path cannot hold replaced.
+
+    >>> folder_name("ada@uni.edu"), folder_name("a/b c")
+    ('ada@uni.edu', 'a_b_c')
+    """
     return "".join(c if c.isalnum() or c in "-_.@" else "_" for c in student) or "_"
 
 
-def _grade_one(notebook, key, out_dir, cell_timeout, total_timeout, unsafe) -> dict:
+def _grade_one(
+    notebook, key, out_dir, cell_timeout, total_timeout, unsafe, student=None, secret=None
+) -> dict:
     """Grade one submission in a grader process of its own; never raises."""
+    from .variants import SECRET_ENV
+
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / "results.json"
     target.unlink(missing_ok=True)
     cmd = [sys.executable, "-m", "tmlib.course.cli", "grade", str(notebook), "--key", str(key)]
     cmd += ["--out", str(target), "--cell-timeout", f"{cell_timeout:g}"]
     cmd += ["--timeout", f"{total_timeout:g}"] + (["--unsafe"] if unsafe else [])
+    env = {k: v for k, v in os.environ.items() if k != SECRET_ENV}
+    if secret is not None:  # in the grader's environment, not on its command line
+        cmd += ["--student", student]
+        env[SECRET_ENV] = secret
     began = time.monotonic()
     try:
         run = subprocess.run(
@@ -90,7 +108,7 @@ def _grade_one(notebook, key, out_dir, cell_timeout, total_timeout, unsafe) -> d
             text=True,
             timeout=total_timeout + _MARGIN,
             start_new_session=True,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            env={**env, "PYTHONUNBUFFERED": "1"},
         )
         problem = None if run.returncode == 0 else (run.stderr.strip()[-400:] or "no message")
     except subprocess.TimeoutExpired:
@@ -118,8 +136,12 @@ def grade_all(
     total_timeout: float = 600.0,
     unsafe: bool = False,
     progress=None,
+    secret: str | None = None,
 ) -> Path:
     """Grade every submission in ``submissions`` with ``key``; returns the gradebook's path.
+
+    ``secret``: the course secret, for a key with per-student numbers (each
+    submission's name is its student's id).
 
     ``progress(done, total, student, row)`` is called as each one finishes
     (default: a line on standard error).
@@ -128,7 +150,18 @@ def grade_all(
 
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise BadValue(f"jobs must be a whole number >= 1, got {jobs!r}")
-    exercises = load_key(key)["exercises"]
+    loaded = load_key(key)
+    exercises = loaded["exercises"]
+    if secret is not None:
+        from .variants import seed
+
+        seed(secret, "probe", "probe.ipynb")  # a secret too short: refused before any grading
+    elif loaded.get("numbers"):
+        print(
+            "grade-all: this key has per-student numbers and no course secret was given: "
+            "every submission is graded with the default numbers",
+            file=sys.stderr,
+        )
     found = find_submissions(submissions)
     listed = read_roster(roster) if roster is not None else None
     out_dir = Path(out_dir)
@@ -151,10 +184,12 @@ def grade_all(
         row = _grade_one(
             found[student],
             key,
-            out_dir / _safe_id(student),
+            out_dir / folder_name(student),
             cell_timeout,
             total_timeout,
             unsafe,
+            student,
+            secret if loaded.get("numbers") else None,
         )
         row["score"] = row["results"]["score"] if row["results"] else 0.0
         with lock:

@@ -3,6 +3,8 @@
 ::
 
     tmlib course release notebooks/ release/          # student versions of every notebook
+    tmlib course release notebooks/ release/ --roster roster.csv --secret-file secret.txt
+                                                      # release/ID/...: each student's own numbers
     tmlib course key notebooks/ keys/                 # the grading keys: checks, no solutions
     tmlib course grade submission.ipynb --key keys/01_forward_kinematics.key.json --out results/
     tmlib course grade-all submissions/ --key keys/01_forward_kinematics.key.json \\
@@ -17,7 +19,10 @@
 own process, and the submission in a sandbox; where no sandbox can be had it
 refuses (exit 1) unless ``--unsafe``. ``grade`` exits 0 whenever it wrote a
 results file, whatever the submission did; every command exits 2 for a usage
-error and 1 when it could not do its job.
+error and 1 when it could not do its job. The course secret of per-student
+numbers comes from ``--secret-file PATH`` or the environment variable
+``TMLIB_COURSE_SECRET``; ``grade --student ID`` (and ``grade-all``, which takes
+each submission's name as its student's id) grades with that student's numbers.
 
 >>> _parser().parse_args(["grade", "submission.ipynb"]).cell_timeout
 60.0
@@ -26,6 +31,7 @@ error and 1 when it could not do its job.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import grade as _grade
@@ -53,6 +59,12 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     )
     r.add_argument("src", help="the instructor's notebooks (a directory, or one .ipynb)")
     r.add_argument("out_dir", help="where the student notebooks go (not the source directory)")
+    r.add_argument(
+        "--roster",
+        default=None,
+        help="a CSV with an id column: OUT_DIR/ID/ for each student, with their own numbers",
+    )
+    _secret_arg(r)
 
     k = sub.add_parser("key", help="write grading keys: the checks, hidden ones too, no solutions")
     k.add_argument("src", help="the instructor's notebooks (a directory, or one .ipynb)")
@@ -75,6 +87,12 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
         "--out", default=None, help="results file, or a directory for results.json (default: .)"
     )
     g.add_argument(
+        "--student",
+        default=None,
+        help="the student's id: their numbers, where the key has per-student numbers",
+    )
+    _secret_arg(g)
+    g.add_argument(
         "--cell-timeout",
         type=float,
         default=_grade.CELL_TIMEOUT,
@@ -94,6 +112,7 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     a.add_argument("--roster", default=None, help="a CSV with an id column: the whole class")
     a.add_argument("--jobs", type=int, default=1, help="submissions graded at once (default 1)")
     a.add_argument("--unsafe", action="store_true", help="grade even without a sandbox")
+    _secret_arg(a)
     for q in (a,):
         q.add_argument("--cell-timeout", type=float, default=_grade.CELL_TIMEOUT)
         q.add_argument("--timeout", type=float, default=_grade.TOTAL_TIMEOUT)
@@ -110,6 +129,12 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     z.add_argument("notebook", help="the instructor's notebook (its solutions stay out)")
     z.add_argument("--out", required=True, help="the .zip to write")
     z.add_argument("--wheel", default=None, help="a tmlib wheel (default: built from here)")
+    _secret_arg(z)
+    z.add_argument(
+        "--student-field",
+        default="email",
+        help="which of Gradescope's user fields is the roster's id: email (default) or id",
+    )
     z.add_argument(
         "--visibility",
         default="visible",
@@ -124,6 +149,23 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     return p
 
 
+def _secret_arg(p) -> None:
+    p.add_argument(
+        "--secret-file",
+        default=None,
+        help="the course secret of per-student numbers (default: $TMLIB_COURSE_SECRET)",
+    )
+
+
+def _secret(args, needed: bool):
+    """The course secret (--secret-file, or the environment); None if not needed nor given."""
+    from . import variants
+
+    if not needed and args.secret_file is None and not os.environ.get(variants.SECRET_ENV):
+        return None
+    return variants.course_secret(args.secret_file)
+
+
 def main(argv=None, prog: str = PROG) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     args = _parser(prog).parse_args(argv)
@@ -131,7 +173,14 @@ def main(argv=None, prog: str = PROG) -> int:
     if args.command in _WRITERS:
         write, said = _WRITERS[args.command]
         try:
-            written = write(args.src, args.out_dir)
+            if args.command == "release" and args.roster is not None:
+                secret = _secret(args, needed=True)
+                written = write(args.src, args.out_dir, roster=args.roster, secret=secret)
+            else:
+                if args.command == "release" and args.secret_file is not None:
+                    print(f"{name}: --secret-file goes with --roster", file=sys.stderr)
+                    return 2
+                written = write(args.src, args.out_dir)
         except (ValueError, OSError) as e:
             print(f"{name}: {e}", file=sys.stderr)
             return 1
@@ -143,7 +192,12 @@ def main(argv=None, prog: str = PROG) -> int:
 
         try:
             out = autograder.build(
-                args.notebook, args.out, wheel=args.wheel, visibility=args.visibility
+                args.notebook,
+                args.out,
+                wheel=args.wheel,
+                visibility=args.visibility,
+                secret=_secret(args, needed=False),
+                student_field=args.student_field,
             )
         except (ValueError, OSError) as e:
             print(f"{name}: {e}", file=sys.stderr)
@@ -164,6 +218,7 @@ def main(argv=None, prog: str = PROG) -> int:
             )
             return 1
         try:
+            secret = _secret(args, needed=False)
             book = classroom.grade_all(
                 args.submissions,
                 args.key,
@@ -173,6 +228,7 @@ def main(argv=None, prog: str = PROG) -> int:
                 cell_timeout=args.cell_timeout,
                 total_timeout=args.timeout,
                 unsafe=args.unsafe,
+                secret=secret,
             )
         except (ValueError, OSError) as e:
             print(f"{name}: {e}", file=sys.stderr)
@@ -184,11 +240,20 @@ def main(argv=None, prog: str = PROG) -> int:
             print(f"{name}: time limits must be positive", file=sys.stderr)
             return 2
         if args.key is None:
+            if args.student is not None:
+                print(f"{name}: --student needs --key (the key draws the numbers)", file=sys.stderr)
+                return 2
             res = _grade.grade(args.notebook, args.cell_timeout, args.timeout)
         else:
             try:
                 res = _grade.grade_with_key(
-                    args.notebook, args.key, args.cell_timeout, args.timeout, unsafe=args.unsafe
+                    args.notebook,
+                    args.key,
+                    args.cell_timeout,
+                    args.timeout,
+                    unsafe=args.unsafe,
+                    student=args.student,
+                    secret=_secret(args, needed=False) if args.student is not None else None,
                 )
             except (_grade.Refused, ValueError, OSError) as e:
                 print(f"{name}: {e}", file=sys.stderr)

@@ -39,6 +39,7 @@ from pathlib import Path
 
 from .check import SCORES_ENV
 from .notebook import METADATA_KEY, exercise_calls, exercises
+from .variants import SECRET_ENV
 
 __all__ = [
     "CELL_TIMEOUT",
@@ -693,6 +694,8 @@ def grade_with_key(
     cell_timeout: float = CELL_TIMEOUT,
     total_timeout: float = TOTAL_TIMEOUT,
     unsafe: bool = False,
+    student: str | None = None,
+    secret: str | None = None,
 ) -> dict:
     """Grade a submission with the instructor's key (a dict from ``load_key``, or its path).
 
@@ -701,14 +704,20 @@ def grade_with_key(
     grader, and only its questions reach the kernel. The kernel runs in a
     sandbox (``tmlib.course.sandbox``); where there is none, ``Refused`` is
     raised unless ``unsafe``, and then the results say so.
+
+    A key with a numbers cell (per-student variants) has its numbers drawn here
+    for ``student``, with the course ``secret`` (``tmlib.course.variants``);
+    the checks use them, whatever numbers the submission holds. Without a
+    ``student`` the checks use the defaults (a plain release's numbers).
     """
     import nbformat
 
-    from .notebook import load_key
+    from .notebook import load_key, run_numbers
 
     start = time.monotonic()
     if not isinstance(key, dict):
         key = load_key(key)
+    numbers_note = _numbers_note(key, student, secret)
     problem = sandbox_problem()
     if problem and not unsafe:
         raise Refused(f"no sandbox to grade in: {problem} (--unsafe grades without one)")
@@ -728,6 +737,14 @@ def grade_with_key(
 
     ns: dict = {"__name__": "__tmlib_check__"}
     exec(compile(key.get("context", ""), "<check imports>", "exec"), ns)
+    if key.get("numbers"):  # the student's numbers, drawn here: never read from the submission
+        recipe = key["numbers"]
+        ns[recipe["name"]] = run_numbers(
+            recipe["source"],
+            recipe["name"],
+            key.get("context", ""),
+            _student_seed(key, student, secret),
+        )
     verdicts: dict = {}
     scores: dict = {}
     checks = {
@@ -742,7 +759,7 @@ def grade_with_key(
         work = tmp / "work"
         work.mkdir()
         (work / path.name).write_bytes(path.read_bytes())  # the one file the kernel sees
-        env = {k: v for k, v in os.environ.items() if k != SCORES_ENV}
+        env = {k: v for k, v in os.environ.items() if k not in (SCORES_ENV, SECRET_ENV)}
         if problem:  # no sandbox: this process collects and ends what the kernel leaves
             known = _children(os.getpid())
             _subreaper(True)
@@ -779,5 +796,28 @@ def grade_with_key(
                 why = _unscored(e, found, events, stopped)
             tests.append(_test(e, 0.0, why))
 
-    notes = ([warning] if warning else []) + _run_notes(nb, events, placed, stopped)
+    notes = [warning] if warning else []
+    notes += ([numbers_note] if numbers_note else []) + _run_notes(nb, events, placed, stopped)
     return results(tests, "\n".join(notes), time.monotonic() - start, warning)
+
+
+def _numbers_note(key, student, secret) -> str | None:
+    """What the results say of the numbers graded with; ValueError for a student without secret."""
+    if student is not None and not (isinstance(student, str) and student.strip()):
+        raise ValueError(f"student must be a non-empty id, got {student!r}")
+    if not key.get("numbers") or student is None:  # no student: the defaults, everyone's
+        return None
+    if secret is None:
+        raise ValueError(
+            f"the key {key.get('notebook')!r} has per-student numbers: grading student "
+            f"{student!r} needs the course secret (--secret-file PATH or {SECRET_ENV})"
+        )
+    return f"Graded with the numbers of student {student}."
+
+
+def _student_seed(key, student, secret) -> int | None:
+    from . import variants
+
+    if student is None:
+        return None
+    return variants.seed(secret, student, key["notebook"])

@@ -31,6 +31,14 @@ exercises' points, and a check cell's source is shown collapsed
 (``metadata.jupyter.source_hidden``). ``nbgrader_source`` is the instructor's
 notebook as nbgrader's ``source/`` folder wants it.
 
+A notebook may have one numbers cell, ``numbers = check.numbers(...)``
+(``tmlib.course.variants``): the numbers its exercises work with. The release
+fills each ``{numbers.NAME}`` of its Markdown cells with the default; a
+per-student release (``release(..., roster=..., secret=...)``) rewrites the
+numbers cell with that student's values, literally, and fills the Markdown
+with them. The key keeps the numbers cell as written (its recipe), so that the
+grader draws each student's numbers itself.
+
 >>> import nbformat
 >>> nb = nbformat.v4.new_notebook(cells=[
 ...     nbformat.v4.new_code_cell("def double(x):\\n    ### BEGIN SOLUTION\\n"
@@ -62,6 +70,10 @@ __all__ = [
     "exercise_calls",
     "release_notebook",
     "release",
+    "numbers_cell",
+    "numbers_of",
+    "run_numbers",
+    "fill_numbers",
     "make_key",
     "write_keys",
     "load_key",
@@ -222,10 +234,13 @@ def _release_source(nb, index: int) -> str:
     return "\n".join(out)
 
 
-def release_notebook(nb):
+def release_notebook(nb, numbers=None):
     """The student version of an instructor's notebook (a new notebook; ``nb`` is untouched).
 
-    Raises ``ValueError`` naming the cell and line of an unbalanced marker.
+    ``numbers``: a student's ``Numbers`` (see ``numbers_of``), written into the
+    numbers cell and the Markdown; None keeps the numbers cell as it is and
+    fills the Markdown with its defaults. Raises ``ValueError`` naming the cell
+    and line of an unbalanced marker.
     """
     student = copy.deepcopy(nb)
     for index, cell in enumerate(student.cells):
@@ -235,11 +250,151 @@ def release_notebook(nb):
             cell.outputs = []
             cell.execution_count = None
     _mark_cells(student, nb)
+    found = numbers_cell(nb)
+    if found is not None:
+        index, name = found
+        if numbers is None:
+            values = numbers_of(nb)
+        else:
+            values = numbers
+            student.cells[index].source = _literal_numbers(nb.cells[index].source, name, numbers)
+        for cell in student.cells:
+            if cell.cell_type == "markdown":
+                cell.source = fill_numbers(cell.source, values, name)
     student.metadata.pop("widgets", None)
     student.metadata[METADATA_KEY] = {
         "exercises": [{k: e[k] for k in ("id", "points", "title")} for e in exercises(nb)]
     }
     return student
+
+
+# --- per-student numbers ---------------------------------------------------------------
+
+
+def _numbers_assign(source: str):
+    """The ``NAME = check.numbers(...)`` statement of a cell's source, or None."""
+    try:
+        tree = ast.parse(_python_source(source))
+    except SyntaxError:
+        return None
+    for node in tree.body:
+        if (
+            isinstance(node, ast.Assign)
+            and len(node.targets) == 1
+            and isinstance(node.targets[0], ast.Name)
+            and isinstance(node.value, ast.Call)
+            and isinstance(node.value.func, ast.Attribute)
+            and node.value.func.attr == "numbers"
+            and isinstance(node.value.func.value, ast.Name)
+            and node.value.func.value.id == "check"
+        ):
+            return node
+    return None
+
+
+def numbers_cell(nb) -> tuple[int, str] | None:
+    """(index, the variable's name) of the notebook's numbers cell, or None if it has none.
+
+    >>> import nbformat
+    >>> nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1"),
+    ...     nbformat.v4.new_code_cell("numbers = check.numbers(n=(1000, draw.integers(6, 9)))")])
+    >>> numbers_cell(nb)
+    (1, 'numbers')
+    """
+    found = [
+        (index, node.targets[0].id)
+        for index, cell in enumerate(nb.cells)
+        if cell.cell_type == "code"
+        for node in [_numbers_assign(cell.source)]
+        if node is not None
+    ]
+    if len(found) > 1:
+        cells = ", ".join(str(index + 1) for index, _ in found)
+        raise ValueError(f"cells {cells} each call check.numbers: a notebook has one numbers cell")
+    return found[0] if found else None
+
+
+def numbers_of(nb, student_seed: int | None = None, context: str | None = None):
+    """The ``Numbers`` of the notebook's numbers cell: drawn with ``student_seed``, or the defaults.
+
+    The cell runs after the notebook's imports (or ``context``), in a namespace
+    of its own. None when the notebook has no numbers cell.
+    """
+    found = numbers_cell(nb)
+    if found is None:
+        return None
+    index, name = found
+    if context is None:
+        context = _imports(c.source for c in nb.cells if c.cell_type == "code")
+    return run_numbers(nb.cells[index].source, name, context, student_seed)
+
+
+def run_numbers(source: str, name: str, context: str, student_seed: int | None):
+    """Run a numbers cell's ``source`` after ``context`` (imports); its variable ``name``."""
+    from . import variants
+
+    ns: dict = {"__name__": "__tmlib_numbers__"}
+    exec(compile(context, "<imports>", "exec"), ns)
+    with variants.drawing(student_seed):
+        exec(compile(_python_source(source), "<numbers cell>", "exec"), ns)
+    found = ns.get(name)
+    if not isinstance(found, variants.Numbers):
+        raise ValueError(f"the numbers cell's {name!r} is not check.numbers(...): {found!r}")
+    return found
+
+
+_PLACEHOLDER = re.compile(r"\{(\w+)\.(\w+)\}")
+
+
+def fill_numbers(text: str, numbers, name: str = "numbers") -> str:
+    """``text`` with every ``{numbers.NAME}`` replaced by that number.
+
+    >>> from tmlib.course.variants import Numbers
+    >>> fill_numbers("turn by {numbers.move} half-steps, not {other.move}", Numbers({"move": 200}))
+    'turn by 200 half-steps, not {other.move}'
+    """
+
+    def value(m):
+        if m[1] != name:
+            return m[0]
+        values = dict(numbers.items())
+        if m[2] not in values:
+            raise ValueError(f"{m[0]} names no number of the numbers cell ({', '.join(values)})")
+        v = values[m[2]]
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    return _PLACEHOLDER.sub(value, text)
+
+
+def _literal_numbers(source: str, name: str, numbers) -> str:
+    """The numbers cell for one student: its imports, and ``check.numbers(...)`` of
+    their values, literally (the recipe, and any helper of it, stay in the key).
+
+    >>> from tmlib.course.variants import Numbers
+    >>> print(_literal_numbers("from tmlib.course.variants import draw\\n"
+    ...                        "def ok(n):\\n    return True\\n"
+    ...                        "n = check.numbers(a=(1, draw.integers(1, 9)), where=ok)",
+    ...                        "n", Numbers({"a": 7})))
+    from tmlib.course.variants import draw
+    <BLANKLINE>
+    # Your own numbers: the exercises below work with them. Changing them changes the
+    # questions, not the grader's: it works out your numbers for itself.
+    n = check.numbers(
+        a=7,
+    )
+    """
+    tree = ast.parse(_python_source(source))
+    imports = [
+        ast.get_source_segment(source, node)
+        for node in tree.body
+        if isinstance(node, ast.Import | ast.ImportFrom)
+    ]
+    head = [
+        "# Your own numbers: the exercises below work with them. Changing them changes the",
+        "# questions, not the grader's: it works out your numbers for itself.",
+    ]
+    call = [f"{name} = check.numbers("] + [f"    {k}={v!r}," for k, v in numbers.items()] + [")"]
+    return "\n".join(imports + ([""] if imports else []) + head + call)
 
 
 #: The version of nbgrader's cell metadata the release writes.
@@ -391,10 +546,13 @@ def _sources(src: Path) -> list[Path]:
     raise ValueError(f"{src} is neither a directory of notebooks nor a notebook")
 
 
-def release(src, out_dir) -> list[Path]:
+def release(src, out_dir, roster=None, secret=None) -> list[Path]:
     """Release every notebook of directory ``src`` (or the one notebook ``src``) into ``out_dir``.
 
-    Returns the paths written. Refuses to write over the source notebooks.
+    With ``roster`` (a CSV with an ``id`` column) and the course ``secret``:
+    ``out_dir/ID/NAME.ipynb`` for every student, each with that student's
+    numbers. Returns the paths written. Refuses to write over the source
+    notebooks; a bad roster or secret writes nothing.
     """
     import nbformat
 
@@ -405,19 +563,58 @@ def release(src, out_dir) -> list[Path]:
             f"the release would overwrite the instructor's notebooks in {src}: "
             f"choose another output directory than {out_dir}"
         )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for path in sources:
-        nb = nbformat.read(path, as_version=4)
+    students = _roster_students(roster, secret) if roster is not None else None
+    books = {path: nbformat.read(path, as_version=4) for path in sources}
+    todo = []  # (target, notebook): all made before anything is written
+    for path, nb in books.items():
         try:
-            student = release_notebook(nb)
+            if students is None:
+                todo.append((out_dir / path.name, release_notebook(nb)))
+                continue
+            found = numbers_cell(nb)
+            context = _imports(c.source for c in nb.cells if c.cell_type == "code")
+            for student in students:
+                numbers = None
+                if found is not None:
+                    from . import variants
+
+                    seed = variants.seed(secret, student, path.name)
+                    numbers = numbers_of(nb, seed, context)
+                todo.append((out_dir / student / path.name, release_notebook(nb, numbers)))
         except ValueError as e:
             raise ValueError(f"{path.name}: {e}") from None
-        nbformat.validate(student)
-        target = out_dir / path.name
-        nbformat.write(student, target)
+    written = []
+    for target, student_nb in todo:
+        nbformat.validate(student_nb)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(student_nb, target)
         written.append(target)
     return written
+
+
+def _roster_students(roster, secret) -> list[str]:
+    """The roster's ids, each fit to name a folder, with a usable secret; else ValueError."""
+    from . import classroom, variants
+
+    if secret is None:
+        raise ValueError(
+            f"a release with a roster needs the course secret: --secret-file PATH or "
+            f"{variants.SECRET_ENV}"
+        )
+    variants.seed(secret, "probe", "probe.ipynb")  # refuses a secret too short
+    try:
+        students = classroom.read_roster(roster)
+    except OSError as e:
+        raise ValueError(f"cannot read the roster {str(roster)!r}: {e}") from None
+    if not students:
+        raise ValueError(f"the roster {str(roster)!r} lists no students")
+    bad = [s for s in students if classroom.folder_name(s) != s or s.startswith(".")]
+    if bad:
+        raise ValueError(
+            f"the roster {str(roster)!r} has ids that cannot name a folder: {bad[:5]} "
+            f"(letters, digits and - _ . @ only, not starting with a dot)"
+        )
+    return students
 
 
 # --- the grading key -------------------------------------------------------------------
@@ -451,7 +648,8 @@ def make_key(nb, name: str = "notebook") -> dict:
     ``exercises``: id, points and title of each; ``checks``: each check cell's
     id, the id of the cell before it, and its source with the hidden checks;
     ``context``: the notebook's imports, which the checks run after in the
-    grader; ``released``: a SHA-256 of every released cell, by cell id.
+    grader; ``released``: a SHA-256 of every released cell, by cell id; and
+    ``numbers``, for a notebook with a numbers cell: its id, variable and source.
 
     >>> import nbformat
     >>> nb = nbformat.v4.new_notebook(cells=[
@@ -483,7 +681,7 @@ def make_key(nb, name: str = "notebook") -> dict:
                 "source": cell.source,
             }
         )
-    return {
+    key = {
         "format": KEY_FORMAT,
         "notebook": name,
         "exercises": [{k: e[k] for k in ("id", "points", "title")} for e in found],
@@ -491,6 +689,15 @@ def make_key(nb, name: str = "notebook") -> dict:
         "context": _imports(c.source for c in student.cells if c.cell_type == "code"),
         "released": {c.get("id"): _digest(c.source) for c in student.cells},
     }
+    numbers = numbers_cell(nb)
+    if numbers is not None:  # the recipe: the grader draws each student's numbers itself
+        index, variable = numbers
+        key["numbers"] = {
+            "cell_id": nb.cells[index].get("id"),
+            "name": variable,
+            "source": nb.cells[index].source,
+        }
+    return key
 
 
 def write_keys(src, out_dir) -> list[Path]:
