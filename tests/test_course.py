@@ -117,8 +117,12 @@ def test_an_error_keeps_what_was_earned_and_says_where(capsys):
 
 
 def test_an_error_inside_tmlib_is_placed_in_the_students_code(capsys):
-    def pitch_roll(j4, j5):
-        return joints.steps_to_angles([j4, j5])[3:5]  # raises inside tmlib.joints
+    # the student's function is in a cell of its own, as in a notebook (an error reached from
+    # the check's own cell alone is the check's: tests/test_check_failed.py)
+    student = "def pitch_roll(j4, j5):\n    return joints.steps_to_angles([j4, j5])[3:5]\n"
+    ns = {"joints": joints}
+    exec(compile(student, "<cell 2>", "exec"), ns)  # raises inside tmlib.joints when called
+    pitch_roll = ns["pitch_roll"]
 
     def body(ex):
         ex.near(pitch_roll(384, 384), [-1.5708, 0.0], points=3, msg="(P, R)")
@@ -295,7 +299,7 @@ def test_the_release_has_no_solutions_and_scores_zero_without_crashing(solution,
     text = "\n".join(c.source for c in student.cells)
     assert notebook.BEGIN not in text and "NBVAL_IGNORE_OUTPUT" not in text
     assert "(j6 - j3) / arm.GRIP_STEPS_PER_INCH" not in text
-    assert "follow = 200" not in text
+    assert "follow = numbers.elbow_move" not in text
     assert all(not c.get("outputs") for c in student.cells)
     res = grade.grade(written[0])
     assert res["output"] == f"Total: 0/{POINTS_01:g}", res  # no cell raised
@@ -310,7 +314,7 @@ def flawed(solution, tmp_path_factory):
     nb = nbformat.from_dict(json.loads(json.dumps(solution)))
     nb.metadata["tmlib_course"] = notebook.release_notebook(nb).metadata["tmlib_course"]
     _replace(nb, '"elbow": -1}', '"elbow": 1}')  # a sign slip on one motor
-    _replace(nb, "follow = 200", "follow = 0")  # the hand motor left alone
+    _replace(nb, "follow = numbers.elbow_move", "follow = 0")  # the hand motor left alone
     _replace(  # math.sin: right for numbers, a TypeError for arrays
         nb,
         "    z = arm.H + arm.L",
