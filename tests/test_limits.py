@@ -270,6 +270,23 @@ def test_the_planner_refuses_a_stroke_it_cannot_reach_and_names_it():
         plan_drawing([[(0.5, 0.0), (1.0, 0.0)]])  # inside the body
 
 
+def test_the_planner_takes_a_dot_just_outside_the_body_and_refuses_one_just_inside():
+    """The body's edge for the planner: a dot 0.01 in outside BODY_RADIUS is planned, and
+    the pen, all the way there and back, stays outside it below the shoulder; 0.01 in
+    inside is refused, naming the point."""
+    r = arm.BODY_RADIUS
+    plan = plan_drawing([[(r + 0.01, 0.0)]])
+    assert plan.counts()["lower"] == 1
+    pen = plan.trace()
+    low = pen[..., 2] < arm.H
+    assert np.hypot(pen[..., 0], pen[..., 1])[low].min() >= r
+    with pytest.raises(
+        Unreachable,
+        match=r"^stroke 0, point 0 at \(1\.615, 0\) in cannot be drawn: .*into the body",
+    ):
+        plan_drawing([[(r - 0.01, 0.0)]])
+
+
 # --- STOP during @CLOSE -------------------------------------------------------------------------
 
 
