@@ -51,6 +51,7 @@ MODULES = [
     "tmlib.course.figures",
     "tmlib.course.notebook",
     "tmlib.course.grade",
+    "tmlib.course.variants",
     "tmlib.drawing.cli",
     "tmlib.course.cli",
     "tmlib.kiosk",
