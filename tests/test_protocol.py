@@ -138,3 +138,78 @@ def test_speed_model():
     assert p.move_time(200, [0] * 6) == 0
     assert p.close_period(100) > p.step_period(100)
     assert p.wire_time(960) == pytest.approx(1.0)
+
+
+# --- the edges and the messages (mutation testing found these untested) ----------------------
+
+
+@pytest.mark.parametrize("rc, ok", [("!", True), ("~", True), (" ", False), ("\x7f", False)])
+def test_the_recognition_character_is_printable_ascii_from_bang_to_tilde(rc, ok):
+    """'!' (0x21) and '~' (0x7E) are the ends of the range the firmware answers to; space
+    and DEL just outside it are refused, the message showing the character."""
+    if ok:
+        assert p.arm_cmd(rc) == f"@ARM {rc}\r" and p.read_cmd(rc=rc) == f"{rc}READ\r"
+    else:
+        with pytest.raises(ProtocolError, match=re.escape(f"other than space, got {rc!r}")):
+            p.read_cmd(rc=rc)
+
+
+@pytest.mark.parametrize(
+    "parse, line, message",
+    [
+        (p.parse_status, b"3\r", "a status reply is 0, 1 or 2, got '3'"),
+        (p.parse_status, b"\xff\r", r"reply b'\xff\r' is not ASCII"),
+        (
+            p.parse_read,
+            b"1,2,3\r",
+            "the @READ data line must be 7 comma-separated integers, got '1,2,3'",
+        ),
+        (p.parse_read, "0,0,0,0,0,0,1.5", "the @READ data line must be 7 comma-separated"),
+        (
+            p.parse_qdump_line,
+            "0,1,2\r",
+            "a @QDUMP line must be 8 comma-separated integers, got '0,1,2'",
+        ),
+    ],
+)
+def test_a_bad_reply_is_refused_with_the_line_and_what_it_must_be(parse, line, message):
+    """The client shows these to the student when the line garbles a reply: they must say
+    which reply it was and what came."""
+    with pytest.raises(ProtocolError, match=re.escape(message)):
+        parse(line)
+
+
+@pytest.mark.parametrize("I, ok", [(0, True), (65535, True), (-1, False), (65536, False)])
+def test_parse_read_refuses_an_input_word_past_16_bits(I, ok):
+    line = f"0,0,0,0,0,0,{I}"
+    if ok:
+        assert p.parse_read(line).I == I and p.parse_read(line).inputs.key == I >> 8
+    else:
+        message = f"the @READ input word I must be between 0 and 65535, got {I}"
+        with pytest.raises(ProtocolError, match=re.escape(message)):
+            p.parse_read(line)
+
+
+def test_step_counts_and_program_positions_are_named_in_their_messages():
+    # check_steps on its own speaks of "steps"; a program step of "positions"
+    with pytest.raises(
+        ProtocolError, match=re.escape("steps must be 6 integers (one per motor), got 5")
+    ):
+        p.check_steps([0] * 5)
+    message = "positions[5] (grip) must be between -32768 and 32767, got 40000"
+    with pytest.raises(ProtocolError, match=re.escape(message)):
+        p.pack_step(245, [0, 0, 0, 0, 0, 40000])
+    with pytest.raises(ProtocolError, match=re.escape("positions must be 6 integers")):
+        p.pack_step(245, [0] * 7)
+    for k, name in enumerate(["base", "shoulder", "elbow", "right wrist", "left wrist", "grip"]):
+        steps = [0] * 6
+        steps[k] = -32769
+        with pytest.raises(ProtocolError, match=re.escape(f"steps[{k}] ({name}) must be between")):
+            p.check_steps(steps)
+
+
+def test_unpack_step_refuses_a_step_that_is_not_7_words():
+    with pytest.raises(ProtocolError, match=re.escape("a program step is 7 words (w2..w8), got 6")):
+        p.unpack_step([0] * 6)
+    with pytest.raises(ProtocolError, match=re.escape("got 8")):
+        p.unpack_step([0] * 8)
