@@ -566,3 +566,46 @@ def test_named_poses_are_whole_steps_and_take_cart_cmds_options():
     assert cal.dtype == np.int64 and np.array_equal(cal, kinematics.cart_cmd([5, 0, 0, -90, 0, 0]))
     shorter = kinematics.named_pose_steps("Cal Pt", hand_length=3.0)
     assert not np.array_equal(shorter, cal)
+
+
+# --- check_steps: the registers as given ----------------------------------------------------
+
+
+def test_check_steps_names_registers_of_the_wrong_length():
+    with pytest.raises(ValueError, match=r"^motor steps must be 6 numbers .*got shape \(3,\)"):
+        kinematics.check_steps([0, 0, 0])
+
+
+def test_check_steps_names_a_register_that_is_not_a_number_as_it_was_given():
+    """The registers are shown as given: the pose they would make is all NaN, which tells
+    the student nothing about which register it was."""
+    with pytest.raises(Unreachable, match=r"^motor steps \[0, nan, 0, 0, 0, 0\] is not a finite"):
+        kinematics.check_steps([0, float("nan"), 0, 0, 0, 0])
+    rows = np.zeros((3, 6))
+    rows[2, 4] = np.inf
+    with pytest.raises(Unreachable, match=r"^row 2: motor steps \[0, 0, 0, 0, inf, 0\] is not"):
+        kinematics.check_steps(rows)
+
+
+def test_check_steps_passes_what_cart_cmd_rounds_on_the_table_top_and_the_bodys_edge():
+    """cart_cmd rounds to the nearest step, which can put the finger a few thousandths of
+    an inch into the table or the body; check_steps must pass its answers (a check
+    without its slack of the arm's resolution refuses some of these)."""
+    x = np.linspace(4.0, 12.0, 81)
+    on_table = np.column_stack([x, 0.3 * x, 0 * x, np.full_like(x, -90), 0 * x, 0 * x])
+    r = arm.BODY_RADIUS + 1e-6  # a micro-inch outside: cart_cmd's own check is exact
+    angle = np.linspace(-80, 80, 81) * DEG
+    at_body = np.column_stack(
+        [
+            r * np.cos(angle),
+            r * np.sin(angle),
+            np.full_like(x, 2),
+            np.full_like(x, -90),
+            0 * x,
+            0 * x,
+        ]
+    )
+    for poses in (on_table, at_body):
+        steps = cart_cmd(poses)
+        assert (cart_disp(steps)[:, :3] != poses[:, :3]).any()  # the rounding moved some
+        kinematics.check_steps(steps)

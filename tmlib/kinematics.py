@@ -489,8 +489,8 @@ def check_steps(steps, *, below_table=0.0) -> None:
     >>> check_steps([0, -500, 1159, 384, 384, 1159], below_table=0.2)   # pen 0.13 in down
     """
     s = _checks.vectors(steps, "motor steps", 6)
+    _check_finite(s, s, "motor steps")  # named as given: the pose of a NaN is all NaN
     shown = cart_disp(s)
-    _check_finite(s, shown, "motor steps")
     q = joints.steps_to_angles(s).reshape(-1, 6)
     t1, t2, t3, p, r, g = np.ascontiguousarray(q.T)
     ll = hand_length(g)
