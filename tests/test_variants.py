@@ -112,6 +112,9 @@ def test_a_release_without_a_roster_is_the_plain_one_with_todays_numbers(tmp_pat
     text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
     assert "turn by 200 half-steps" in text and "{numbers." not in text
     assert notebook.numbers_of(instructor).base_steps == 1000
+    for_nbgrader = notebook.nbgrader_source(instructor)  # nbgrader's release: the defaults too
+    text = "\n".join(c.source for c in for_nbgrader.cells if c.cell_type == "markdown")
+    assert "turn by 200 half-steps" in text and "{numbers." not in text
 
 
 @pytest.mark.parametrize("path", [NB01, NB02], ids=["01", "02"])

@@ -478,10 +478,11 @@ def nbgrader_source(nb):
     """The instructor's notebook ``nb`` for nbgrader's ``source/`` folder (a new notebook).
 
     The cells carry nbgrader's metadata; the hidden checks are marked with
-    nbgrader's ``### BEGIN HIDDEN TESTS`` so that its release strips them; and
-    each check cell ends with the value of its exercises' scores, which is what
-    nbgrader's ``autograde`` reads (a grade cell without a value would score
-    full marks whenever it does not raise).
+    nbgrader's ``### BEGIN HIDDEN TESTS`` so that its release strips them; the
+    Markdown's ``{numbers.NAME}`` say the default numbers; and each check cell
+    ends with the value of its exercises' scores, which is what nbgrader's
+    ``autograde`` reads (a grade cell without a value would score full marks
+    whenever it does not raise).
 
     >>> import nbformat
     >>> nb = nbformat.v4.new_notebook(cells=[
@@ -491,6 +492,12 @@ def nbgrader_source(nb):
     """
     out = copy.deepcopy(nb)
     _mark_cells(out, nb)
+    found = numbers_cell(nb)
+    if found is not None:  # nbgrader's release hands out the defaults: its text says them
+        values = numbers_of(nb)
+        for cell in out.cells:
+            if cell.cell_type == "markdown":
+                cell.source = fill_numbers(cell.source, values, found[1])
     for cell in out.cells:
         meta = cell.metadata.get("nbgrader", {})
         if not (meta.get("grade") and not meta.get("solution")):
