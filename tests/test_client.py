@@ -436,3 +436,27 @@ def test_a_reopened_simulator_stands_where_its_url_says_again():
 def test_a_pose_on_a_real_port_is_still_the_clients():
     with arm_on_pty(pose="Cal Pt") as (arm, sim):
         assert arm.pose == "Cal Pt" and np.allclose(arm.cart_disp()[:3], [5, 0, 0], atol=0.01)
+
+
+# --- the seam: STOP from the host, a simulator reopened ---------------------------------------
+
+
+def test_stop_is_pressed_from_the_host_only_on_a_simulated_arm():
+    with Teachmover("teachmover://sim?timescale=0") as arm:
+        assert arm.press_stop() is True
+        assert arm.read().inputs.key_name == "STOP"  # the arm saw its STOP key
+    with arm_on_pty() as (arm, sim):  # a real port: only the arm's own key stops it
+        sent = bytes_received(sim)
+        assert arm.press_stop() is False
+        assert bytes_received(sim) == sent and arm.read().inputs.key_name != "STOP"
+
+
+def test_a_reopened_simulator_is_the_clients_new_simulator():
+    with Teachmover("teachmover://sim?timescale=0") as arm:
+        old = arm.simulator
+        arm.step([100, 0, 0, 0, 0, 0])
+        arm.reopen()  # a power cycle: a fresh simulated arm, and the client talks to it
+        assert arm.simulator is not None and arm.simulator is not old
+        assert arm.simulator.registers == [0] * 6 and arm.registers == (0,) * 6
+        assert arm.teach_control and arm.press_stop()
+        assert arm.read().inputs.key_name == "STOP"

@@ -195,6 +195,17 @@ def test_a_long_garbled_reply_is_cut_to_a_readable_length():
         assert "and 440 more bytes" in str(e.value) and len(str(e.value)) < 400
 
 
+@pytest.mark.parametrize("n, rest", [(60, ""), (61, " and 1 more bytes")])
+def test_a_garbled_reply_of_the_shown_length_is_shown_whole(n, rest):
+    # just inside (all 60 bytes shown, nothing said to be left out) and just past
+    with rig() as (arm, fake):
+        fake.fault(word="READ", reply=b"\xff" * n + b"\r")
+        with pytest.raises(BadReply) as e:
+            arm.read()
+        shown = repr(b"\xff" * 60)
+        assert f"reply {shown}{rest} to '@READ' on " in str(e.value)
+
+
 def test_an_echoing_line():
     with rig(echo=True) as (arm, fake):
         arm.step([20, 0, 0, 0, 0, 0])
@@ -449,3 +460,228 @@ def test_pabs_and_cart_disp_read_the_registers_first():
         arm.pabs(CAL)
         assert fake.sent_since(n + 3) == [step_line([-50, 0, 0, 0, 0, 0])]
         assert agrees(arm, fake) and fake.registers == [0] * 6
+
+
+# --- reopening, a line that fails, moves made meanwhile ----------------------------------
+
+
+def test_a_line_that_failed_says_why_on_every_later_call():
+    with rig() as (arm, fake):
+        fake.fault(word="STEP", reply=b"", cut=True)
+        with pytest.raises(PortError) as first:
+            arm.step([50, 0, 0, 0, 0, 0])
+        # pyserial or the OS says what failed, by the error's type (which depends on when
+        # the read saw the line go)
+        why = re.search(r" failed \(((SerialException|OSError): .*)\); check", str(first.value))
+        assert why, str(first.value)
+        n = len(fake.received)
+        with pytest.raises(PortError) as e:
+            arm.read()
+        # the first failure, named by its type, and nothing tried on the dead line
+        assert str(e.value).startswith(f"the line to the arm is gone ({why.group(1)}): ")
+        assert "'@READ' was not sent on " in str(e.value)
+        assert len(fake.received) == n and not arm.position_known
+
+
+def test_a_reopened_port_is_read_before_anything_moves():
+    with rig() as (arm, fake):
+        arm.step([5, 0, 0, 0, 0, 0])
+        arm.close()
+        fake.fault(word="READ", reply=b"0\r", move=False)  # the reopened arm refuses @READ
+        with pytest.raises(CommandRefused):
+            arm.reopen()
+        assert not arm.position_known  # registers from before the reopen are no position
+        fake.fault(word="READ", reply=b"")  # and then stays silent
+        n = len(fake.lines)
+        with within(2 * BOUND), pytest.raises(TeachmoverError) as e:
+            arm.step([5, 0, 0, 0, 0, 0])
+        assert "position is unknown (the port was reopened)" in str(e.value)
+        assert fake.sent_since(n) == ["@READ"] and fake.registers[0] == 5
+
+
+def test_a_port_that_cannot_be_reopened_names_itself(tmp_path):
+    link = tmp_path / "ttyTEACHMOVER"
+    with FakeArm() as fake:
+        link.symlink_to(fake.device)
+        arm = Teachmover(str(link), timeout=TIMEOUT)
+        arm.close()
+        link.unlink()  # the adapter was unplugged
+        with pytest.raises(PortError, match=f"^cannot open {re.escape(str(link))} again: "):
+            arm.reopen()
+        assert not arm.position_known
+
+
+def test_stray_bytes_between_the_pieces_of_a_split_move_stop_it():
+    # the arm answers the first piece's @STEP, but the line has more to say and the
+    # registers are not where that piece went: the rest is planned from a guess, so
+    # nothing more is sent
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        a = kinematics.cart_cmd([4, 0, 0.2, -90, 0, 1])
+        b = kinematics.cart_cmd([10, 0, 0.2, -90, 0, 1])
+        arm.pabs(a)
+        fake.fault(word="STEP", reply=b"1\r1\r", move=False)
+        n = len(fake.lines)
+        with within(), pytest.raises(TeachmoverError) as e:
+            arm.pabs(b, fresh=False)
+        sent = fake.sent_since(n)
+        assert sent[0].startswith("@STEP") and sent[1:] == ["@READ"]
+        first = [int(v) for v in sent[0].split(",")[1:]]
+        planned = [int(r + d) for r, d in zip(a - arm._origin, first, strict=True)]
+        assert str(e.value) == (
+            f"'the @STEP' was not sent on {fake.device}: it was planned from the registers "
+            f"{planned}, and re-reading them found {fake.registers}; nothing was moved: plan "
+            f"the move again from there"
+        )
+        assert agrees(arm, fake) and list(arm.steps) == list(a)
+
+
+def hand_at(steps):
+    return kinematics.cart_disp(steps)
+
+
+def split_pieces(fake, n, start):
+    """The register targets (from Home) of the @STEPs sent after line ``n``, from ``start``."""
+    here, ends = start.copy(), []
+    for line in fake.sent_since(n):
+        if line.startswith("@STEP"):
+            here = here + [int(v) for v in line.split(",")[1:7]]
+            ends.append(here.copy())
+    return ends
+
+
+@pytest.mark.parametrize(
+    "x0, x1, z, pieces",
+    [
+        (4, 10, 0.2, 2),  # dips 0.43 in as one @STEP: halved
+        (3, 12.5, 0.1, 8),  # dips 1.6 in: halves and quarters still dip (below)
+    ],
+)
+def test_a_split_move_takes_equal_parts_of_the_straight_line(x0, x1, z, pieces):
+    # each part ends on the line at k / pieces of the way, the hand open as it was (1 in):
+    # the fewest of 2, 4, 8, ... equal parts whose joint paths stay out of the table
+    a = kinematics.cart_cmd([x0, 0, z, -90, 0, 1])
+    b = kinematics.cart_cmd([x1, 0, z, -90, 0, 1])
+    for fewer in (1, 2, 4):
+        if fewer < pieces:  # fewer equal parts dip past what a path may (paths.DIP)
+            ends = [
+                kinematics.cart_cmd([x0 + (x1 - x0) * k / fewer, 0, z, -90, 0, 1])
+                for k in range(fewer + 1)
+            ]
+            lows = [paths.lowest_point(p, q)[2] for p, q in zip(ends[:-1], ends[1:], strict=True)]
+            assert min(lows) < -paths.DIP
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        arm.pabs(a)
+        n = len(fake.lines)
+        arm.pabs(b)
+        ends = split_pieces(fake, n, a)
+        assert len(ends) == pieces and list(ends[-1]) == list(b) and agrees(arm, fake)
+        for k, end in enumerate(ends, 1):
+            x, y, zk, pitch, roll, grip = hand_at(end)
+            assert x == pytest.approx(x0 + (x1 - x0) * k / pieces, abs=0.02)
+            assert (y, zk, pitch, roll) == pytest.approx((0, z, -90, 0), abs=0.02)
+            assert end[5] - end[2] == b[5] - b[2]  # the opening, to the half-step
+
+
+def test_a_split_move_carries_the_hand_opening_from_start_to_end():
+    # the opening changes from 0.5 in to 1.5 in: each part opens it by its share
+    a = kinematics.cart_cmd([3, 0, 0.1, -90, 0, 0.5])
+    b = kinematics.cart_cmd([12.5, 0, 0.1, -90, 0, 1.5])
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        arm.pabs(a)
+        n = len(fake.lines)
+        arm.pabs(b)
+        ends = split_pieces(fake, n, a)
+        assert len(ends) > 2 and list(ends[-1]) == list(b)
+        o0, o1 = a[5] - a[2], b[5] - b[2]
+        for k, end in enumerate(ends, 1):
+            assert abs(end[5] - end[2] - (o0 + (o1 - o0) * k / len(ends))) <= 0.5
+
+
+# --- every command: its character, its speed, its person's wait --------------------------
+
+
+def test_a_readdressed_arm_gets_every_command_with_its_character():
+    with rig() as (arm, fake):
+        arm.set_recognition("B")
+        fake.fault(word="RUN", reply=b"1\r")  # the fake has no program runner: it answers 1
+        n = len(fake.lines)
+        arm.read()
+        arm.step([4, 0, 0, 0, 0, 0])
+        arm.prel([0, 0, 0, 0, 0, 20])
+        arm.close_hand()
+        arm.delay(1)
+        arm.delay(0)
+        arm.qwrite(0, CAL, speed=200)
+        assert arm.qdump() == [(0, 1, 200, [0] * 6)]
+        arm.set_pendant(speed=100, timeout=5)
+        arm.run_program()
+        arm.reset("Cal Pt")
+        sent = fake.sent_since(n)
+        assert len(sent) == 14 and all(line.startswith("B") for line in sent), sent
+        assert "BSET 100" in sent and "BSTEP 240,0,0,0,0,0,20" in sent
+
+
+def test_the_keys_move_at_the_speed_asked_and_name_p():
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        arm.prel([0, 0, 10, 0, 0, 0], speed=100)
+        assert fake.sent_since(n) == [step_line([0, 0, 10, 0, 0, 10], 100)]
+        with pytest.raises(protocol.ProtocolError, match=r"^p\[1\] \(shoulder\) must be an integ"):
+            arm.prel([0, 0.5, 0, 0, 0, 0])
+
+
+def test_a_person_at_the_teach_control_may_take_longer_than_the_reply_slack():
+    # @SET answers when REC is pressed: 1 s here, past the 0.3 s slack, within timeout=5
+    with rig() as (arm, fake):
+        fake.fault(word="SET", after=1.0)
+        n = len(fake.lines)
+        with within(5):
+            arm.set_pendant(speed=100, timeout=5)
+        assert fake.sent_since(n) == ["@SET 100", "@READ"] and agrees(arm, fake)
+
+
+def test_a_program_longer_than_the_reply_slack_runs():
+    # the deadline adds up the steps this client stored: 2.4 s then 0.2 s of moves, far past
+    # the 0.3 s slack; the arm answers after 1.5 s (the fake runs no program: it only waits)
+    with rig() as (arm, fake):
+        arm.qwrite(0, CAL + [1200, 0, 0, 0, 0, 0], speed=245)
+        arm.qwrite(1, CAL + [1100, 0, 0, 0, 0, 0], speed=245)
+        fake.fault(word="RUN", reply=b"1\r", after=1.5)
+        n = len(fake.lines)
+        with within(5):
+            arm.run_program()
+        assert fake.sent_since(n) == ["@RUN", "@READ"]
+
+
+@pytest.mark.parametrize(
+    "run, within_s",
+    [
+        (lambda arm: arm.run_program(), "0.6"),  # 0.3 s + 1.5 x (100 half-steps at 2 ms)
+        (lambda arm: arm.run_program(timeout=1.0), "1.8"),  # 0.3 s + 1.5 x 1 s
+    ],
+)
+def test_a_silent_program_run_says_how_long_it_waited(run, within_s):
+    with rig() as (arm, fake):
+        arm.qwrite(0, CAL + [100, 0, 0, 0, 0, 0], speed=245)
+        fake.fault(word="RUN", reply=b"")
+        with within(), pytest.raises(ReplyTimeout, match=rf"'@RUN' on .* within {within_s} s"):
+            run(arm)
+
+
+@pytest.mark.parametrize(
+    "hand_over",
+    [
+        lambda arm, fake: arm.set_pendant(timeout=5),
+        lambda arm, fake: (fake.fault(word="RUN", reply=b"1\r"), arm.run_program()),
+    ],
+)
+def test_after_a_program_or_the_teach_control_the_grip_squeezes_nothing(hand_over):
+    # grip() squeezes 32 half-steps past the switch; a program or a person moved the hand
+    # since, so the pose is the registers' own, with no squeeze added
+    with rig() as (arm, fake):
+        arm.prel([0, 0, 0, 0, 0, 300])
+        arm.grip()
+        assert arm.cart_disp(fresh=False)[5] == pytest.approx(0.0, abs=1e-9)  # squeezed
+        hand_over(arm, fake)
+        assert agrees(arm, fake)
+        assert arm.cart_disp(fresh=False) == pytest.approx(kinematics.cart_disp(arm.steps))
