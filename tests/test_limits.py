@@ -260,6 +260,38 @@ def test_cart_cmd_refuses_the_table_and_the_body_just_past_their_edges():
         kinematics.cart_cmd([r - 0.01, 0, 2, -90, 0, 0])
 
 
+def unrounded_registers(pose):
+    """The registers of a pose [x, y, z, pitch, roll, grip] (inches, degrees) as floats,
+    not rounded to whole steps: check_steps judges the numbers it is given."""
+    rad = np.array(pose, dtype=float)
+    rad[3:5] = np.radians(rad[3:5])
+    return joints.angles_to_steps(kinematics.inverse(rad))
+
+
+def test_check_steps_allows_the_arms_resolution_into_the_table_and_no_more():
+    """check_steps forgives arm.RESOLUTION (rounded steps) at the table top; a pen pressed
+    onto the paper is allowed ``below_table`` more, and nothing more without it."""
+    hair = 0.002  # inches, a fifth of the resolution
+    for below_table in (0.0, 0.2):
+        floor = -below_table - arm.RESOLUTION
+        inside = unrounded_registers([6, 1, floor + hair, -90, 0, 0])
+        past = unrounded_registers([6, 1, floor - hair, -90, 0, 0])
+        kinematics.check_steps(inside, below_table=below_table)
+        with pytest.raises(Unreachable, match=r"in the table: its lowest point would be at z = -"):
+            kinematics.check_steps(past, below_table=below_table)
+    # without the allowance, a pen 0.05 in down is in the table
+    with pytest.raises(Unreachable, match="in the table"):
+        kinematics.check_steps(unrounded_registers([6, 1, -0.05, -90, 0, 0]))
+
+
+def test_check_steps_allows_the_arms_resolution_into_the_body_and_no_more():
+    hair = 0.002
+    edge = arm.BODY_RADIUS - arm.RESOLUTION
+    kinematics.check_steps(unrounded_registers([edge + hair, 0, 2, -90, 0, 0]))
+    with pytest.raises(Unreachable, match=r"into the body: it would be 1\.612 in from the base"):
+        kinematics.check_steps(unrounded_registers([edge - hair, 0, 2, -90, 0, 0]))
+
+
 def test_the_planner_refuses_a_stroke_it_cannot_reach_and_names_it():
     inside = [[(6.0, 0.0), (7.0, 0.0)]]
     plan = plan_drawing(inside)
