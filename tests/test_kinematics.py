@@ -609,3 +609,12 @@ def test_check_steps_passes_what_cart_cmd_rounds_on_the_table_top_and_the_bodys_
         steps = cart_cmd(poses)
         assert (cart_disp(steps)[:, :3] != poses[:, :3]).any()  # the rounding moved some
         kinematics.check_steps(steps)
+
+
+def test_cart_cmd_names_a_pose_that_is_not_a_number():
+    with pytest.raises(Unreachable, match=r"^pose \[5, nan, 0, -90, 0, 0\] is not a finite number"):
+        cart_cmd([5, float("nan"), 0, -90, 0, 0])
+    poses = np.tile([6.0, 0, 1, -90, 0, 0], (4, 1))
+    poses[3, 5] = -np.inf
+    with pytest.raises(Unreachable, match=r"^row 3: pose \[6, 0, 1, -90, 0, -inf\] is not"):
+        cart_cmd(poses)
