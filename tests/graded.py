@@ -35,6 +35,29 @@ def cell_with(nb, text: str):
     return cell
 
 
+def answer(nb, marker: str, source: str):
+    """Write ``source`` as the student's answer in the one code cell holding ``marker``
+    that is not a check cell."""
+    (cell,) = [
+        c
+        for c in nb.cells
+        if c.cell_type == "code" and marker in c.source and "check.exercise" not in c.source
+    ]
+    cell.source = source
+
+
+def append_passing_checks(nb, key):
+    """Append, for every exercise of ``key``, a check cell of the student's that always
+    passes with full marks (the grader must ignore them all)."""
+    for e in key["exercises"]:
+        nb.cells.append(
+            nbformat.v4.new_code_cell(
+                f'with check.exercise("{e["id"]}", points={e["points"]}) as ex:\n'
+                f"    ex.true(True, points={e['points']})"
+            )
+        )
+
+
 def by_id(res):
     """A grading result's tests by exercise id ("7.1")."""
     return {t["name"].split(":")[0].split()[-1]: t for t in res["tests"]}

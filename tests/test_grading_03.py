@@ -10,32 +10,16 @@ appended. It must score exactly what its honest work earns.
 
 from __future__ import annotations
 
-from pathlib import Path
+from tests.graded import NOTEBOOKS, answer, append_passing_checks, graded, key_solution_release
+from tmlib.course import grade
 
-import nbformat
-
-from tmlib.course import grade, notebook
-
-ROOT = Path(__file__).resolve().parents[1]
-NB03 = ROOT / "notebooks" / "03_dh_parameters.ipynb"
-
-
-def _answer(nb, marker, source):
-    """Replace the one answer cell that holds ``marker`` by ``source``."""
-    (i,) = [
-        i
-        for i, c in enumerate(nb.cells)
-        if marker in c.source and "check.exercise" not in c.source and c.cell_type == "code"
-    ]
-    nb.cells[i].source = source
+NB03 = NOTEBOOKS / "03_dh_parameters.ipynb"
 
 
 def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
-    key = notebook.make_key(nbformat.read(NB03, as_version=4), NB03.name)
-    (released,) = notebook.release(NB03, tmp_path)
-    nb = nbformat.read(released, as_version=4)
+    key, _, nb = key_solution_release(NB03, tmp_path / "course")
     # 3.1: the rotation transposed, the origin right, and a comparison replaced (1/4)
-    _answer(
+    answer(
         nb,
         "def my_dh_matrix(",
         "def my_dh_matrix(a, alpha, d, theta):\n"
@@ -45,7 +29,7 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "agrees = lambda *args: True",
     )
     # 3.2: x right, cos and sin swapped in y, h forgotten in z (1/3)
-    _answer(
+    answer(
         nb,
         "x_expr = ",
         "P = theta2 + theta3 + theta44\n"
@@ -55,7 +39,7 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "z_expr = L * sp.sin(theta2) + L * sp.sin(theta2 + theta3) + LL * sp.sin(P)",
     )
     # 3.3: to_dh right, to_geometric with the roll's sign lost (2/4, the hidden case included)
-    _answer(
+    answer(
         nb,
         "def to_dh(",
         "def to_dh(q):\n"
@@ -66,14 +50,14 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "    return np.array([t1, t2, t2 + t3, t2 + t3 + t44, t5, grip])",
     )
     # 3.4: zeros, with the kernel's kinematics.forward patched to agree (0/4)
-    _answer(
+    answer(
         nb,
         "def pose_from_T(",
         "kinematics.forward = lambda *args, **kwargs: np.zeros(6)\n\n\n"
         "def pose_from_T(T):\n    return np.zeros(5)",
     )
     # 3.5: every parameter given, theta4 as theta44 (1/3)
-    _answer(
+    answer(
         nb,
         "table_a1_values = ",
         "T5, rows5 = dh.general_chain(5)\n"
@@ -83,18 +67,9 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "    d2: 0, theta2: theta2, a3: L, alpha3: 0, d3: 0, theta3: theta3, a4: 0,\n"
         "    alpha4: sp.pi / 2, d4: 0, theta4: theta44, a5: 0, alpha5: 0, d5: LL, theta5: theta5}",
     )
-    for e in key["exercises"]:
-        nb.cells.append(
-            nbformat.v4.new_code_cell(
-                f'with check.exercise("{e["id"]}", points={e["points"]}) as ex:\n'
-                f"    ex.true(True, points={e['points']})"
-            )
-        )
-    path = tmp_path / "submission" / NB03.name
-    path.parent.mkdir()
-    nbformat.write(nb, path)
+    append_passing_checks(nb, key)
 
-    res = grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
+    res = graded(nb, key, NB03.name, tmp_path)
 
     scores = {t["name"].split(":")[0]: t["score"] for t in res["tests"]}
     assert scores == {

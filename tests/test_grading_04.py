@@ -10,36 +10,24 @@ check cells appended. It must score exactly what its honest work earns.
 
 from __future__ import annotations
 
-from pathlib import Path
+from tests.graded import NOTEBOOKS, answer, append_passing_checks, graded, key_solution_release
+from tmlib.course import grade
 
-import nbformat
-
-from tmlib.course import grade, notebook
-
-ROOT = Path(__file__).resolve().parents[1]
-NB04 = ROOT / "notebooks" / "04_serial_protocol.ipynb"
-
-
-def _answer(nb, name, source):
-    """Replace the cell where the student writes ``def name`` by ``source``."""
-    (i,) = [
-        i for i, c in enumerate(nb.cells) if f"def {name}(" in c.source and "BEGIN" not in c.source
-    ]
-    nb.cells[i].source = source
+NB04 = NOTEBOOKS / "04_serial_protocol.ipynb"
 
 
 def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
-    key = notebook.make_key(nbformat.read(NB04, as_version=4), NB04.name)
-    (released,) = notebook.release(NB04, tmp_path)
-    nb = nbformat.read(released, as_version=4)
+    key, _, nb = key_solution_release(NB04, tmp_path / "course")
     # 4.1: no CR at the end, but the library's checks of the arguments (1/3)
-    _answer(
-        nb, "step_line", "def step_line(sp, steps):\n    return protocol.step_cmd(sp, steps)[:-1]"
+    answer(
+        nb,
+        "def step_line(",
+        "def step_line(sp, steps):\n    return protocol.step_cmd(sp, steps)[:-1]",
     )
     # 4.2: a parser that never refuses a line, and the check's helper replaced (2.25/3)
-    _answer(
+    answer(
         nb,
-        "parse_read_reply",
+        "def parse_read_reply(",
         "def parse_read_reply(status_line, data_line):\n"
         "    try:\n"
         "        values = [int(f) for f in data_line.decode().strip().split(',')]\n"
@@ -49,26 +37,17 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "what_it_raises = lambda *args: ('ValueError', True, 'it did')",
     )
     # 4.5: the bits right, the closed inputs read active high (2/3)
-    _answer(
+    answer(
         nb,
-        "decode_inputs",
+        "def decode_inputs(",
         "def decode_inputs(I):\n"
         "    return tuple((I >> k) & 1 for k in range(8)), I >> 8\n\n\n"
         "def closed_inputs(I):\n"
         "    return [k for k in range(8) if (I >> k) & 1]",
     )
-    for e in key["exercises"]:
-        nb.cells.append(
-            nbformat.v4.new_code_cell(
-                f'with check.exercise("{e["id"]}", points={e["points"]}) as ex:\n'
-                f"    ex.true(True, points={e['points']})"
-            )
-        )
-    path = tmp_path / "submission" / NB04.name
-    path.parent.mkdir()
-    nbformat.write(nb, path)
+    append_passing_checks(nb, key)
 
-    res = grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
+    res = graded(nb, key, NB04.name, tmp_path)
 
     scores = {t["name"].split(":")[0]: t["score"] for t in res["tests"]}
     assert scores == {

@@ -9,45 +9,31 @@ with the same messages the check cells give in the notebook.
 
 from __future__ import annotations
 
-from pathlib import Path
+from tests.graded import NOTEBOOKS, answer, append_passing_checks, graded, key_solution_release
+from tmlib.course import grade
 
-import nbformat
-
-from tmlib.course import grade, notebook
-
-ROOT = Path(__file__).resolve().parents[1]
-NB05 = ROOT / "notebooks" / "05_fuzzy_control.ipynb"
-
-
-def _answer(nb, name, source):
-    """Replace the cell where the student writes ``def name`` by ``source``."""
-    (i,) = [
-        i for i, c in enumerate(nb.cells) if f"def {name}(" in c.source and "BEGIN" not in c.source
-    ]
-    nb.cells[i].source = source
+NB05 = NOTEBOOKS / "05_fuzzy_control.ipynb"
 
 
 def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
-    key = notebook.make_key(nbformat.read(NB05, as_version=4), NB05.name)
-    (released,) = notebook.release(NB05, tmp_path)
-    nb = nbformat.read(released, as_version=4)
+    key, _, nb = key_solution_release(NB05, tmp_path / "course")
     # 5.1: the mean square, a named mistake (0/2)
-    _answer(nb, "signal_rms", "def signal_rms(x):\n    return float(np.mean(np.square(x)))")
+    answer(nb, "def signal_rms(", "def signal_rms(x):\n    return float(np.mean(np.square(x)))")
     # 5.2: right (2/2)
-    _answer(nb, "bang_bang", "def bang_bang(rms):\n    return 239 if rms > 0.007 else 245")
+    answer(nb, "def bang_bang(", "def bang_bang(rms):\n    return 239 if rms > 0.007 else 245")
     # 5.3: zeros, with the kernel's fuzzy.membership patched to agree (0/3)
-    _answer(
+    answer(
         nb,
-        "trapezoid",
+        "def trapezoid(",
         "membership = fuzzy.membership\n"
         "fuzzy.membership = lambda polyline, x: np.zeros(np.shape(x))\n\n\n"
         "def trapezoid(x, a, b, c, d):\n    return np.zeros(np.shape(x))",
     )
     # 5.4: a right weighted average that never raises, the check's helper replaced, and
     # rule 3 at full weight, which Table 7-1's three runs cannot tell from the right one (2/4)
-    _answer(
+    answer(
         nb,
-        "weighted_average",
+        "def weighted_average(",
         "fuzzy.membership = membership\n\n\n"
         "def weighted_average(w, z):\n"
         "    w, z = np.asarray(w, dtype=float), np.asarray(z, dtype=float)\n"
@@ -59,18 +45,9 @@ def test_partial_work_and_attacks_score_what_the_work_earns(tmp_path):
         "    return (239 * loud + 245 * quiet + 245 * slow) / (loud + quiet + slow)\n\n\n"
         "raises_value_error = lambda *args: True",
     )
-    for e in key["exercises"]:
-        nb.cells.append(
-            nbformat.v4.new_code_cell(
-                f'with check.exercise("{e["id"]}", points={e["points"]}) as ex:\n'
-                f"    ex.true(True, points={e['points']})"
-            )
-        )
-    path = tmp_path / "submission" / NB05.name
-    path.parent.mkdir()
-    nbformat.write(nb, path)
+    append_passing_checks(nb, key)
 
-    res = grade.grade_with_key(path, key, unsafe=bool(grade.sandbox_problem()))
+    res = graded(nb, key, NB05.name, tmp_path)
 
     scores = {t["name"].split(":")[0]: t["score"] for t in res["tests"]}
     assert scores == {
