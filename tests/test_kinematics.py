@@ -618,3 +618,17 @@ def test_cart_cmd_names_a_pose_that_is_not_a_number():
     poses[3, 5] = -np.inf
     with pytest.raises(Unreachable, match=r"^row 3: pose \[6, 0, 1, -90, 0, -inf\] is not"):
         cart_cmd(poses)
+
+
+def test_the_table_edge_is_the_same_whether_or_not_a_block_is_clearly_fine():
+    """cart_cmd's quick look at a block's extremes and its full per-row checks must put the
+    table top at the same z (-TABLE_TOLERANCE, inclusive): a row behind the base makes a
+    block's radii straddle the body, which sends it through the full checks."""
+    behind = [-1.7, 0.3, 5, -150, 0, 0]  # reached over the top, accepted
+    for z, ok in [(-arm.TABLE_TOLERANCE, True), (-2 * arm.TABLE_TOLERANCE, False)]:
+        for rows in ([[6, 0, z, -90, 0, 0]], [[6, 0, z, -90, 0, 0], behind]):
+            if ok:
+                cart_cmd(rows)
+            else:
+                with pytest.raises(Unreachable, match="^row 0: .* in the table"):
+                    cart_cmd(rows)
