@@ -12,7 +12,9 @@ second (more on a busy machine), but the job's first move is known before the
 plan is: from where the arm is, straight up if the pen is on the paper, else
 to above the first stroke's start at the plan's clearance (``lead_in``). The
 runner makes that move while the plan is computed beside it, and the job then
-starts from where the move left the arm.
+starts from where the move left the arm. Its animation goes to the view from
+``start()`` itself, before the thread starts: on a busy machine the first thing
+the page hears after the click is the first move.
 """
 
 from __future__ import annotations
@@ -139,6 +141,7 @@ class JobRunner:
         self.plan = self.report = self.error = None
         self.seconds = 0.0
         self.lead_moves, self.lead_seconds = 0, 0.0  # the lead-in move, made by the runner
+        self._lead_target = None  # its registers, shown by start()
         self._job = None
         self._stop_asked = False
         self._lock = threading.Lock()
@@ -150,7 +153,8 @@ class JobRunner:
         return self.state in ("planning", "drawing")
 
     def start(self) -> JobRunner:
-        """Start the thread; returns the runner."""
+        """Start the thread; returns the runner. The lead-in's animation is sent to
+        the viewer first, from the caller's thread (see ``_show_lead_in``)."""
         if self.state != "new":
             raise RuntimeError("this job has been started already: make a new JobRunner")
         self.state = "planning"  # running from here on, so a rival's claim sees it
@@ -160,8 +164,37 @@ class JobRunner:
             except Exception:
                 self.state = "new"
                 raise
+            try:
+                self._show_lead_in()
+            except Exception:  # the view's trouble: the job still runs, and says what fails
+                self._lead_target = None
         self._thread.start()
         return self
+
+    def _speed(self):
+        """The SP of the job's first move."""
+        if self._job_options["controller"] is not None:
+            return self._job_options["controller"].initial_speed
+        speed = self._job_options["speed"]
+        return self.arm.speed if speed is None else speed
+
+    def _show_lead_in(self):
+        """Find the lead-in (``lead_in``) and send its animation to the viewer, at once:
+        in a thread it would wait for the thread to start and share the interpreter
+        with the planner, and on a loaded machine the view would hear of it late."""
+        try:
+            target = lead_in(self.arm.steps, self.strokes, **self._plan_options)
+        except Exception:  # bad strokes or options: planning says what is wrong
+            target = None
+        self._lead_target = target
+        viewer = self._job_options["viewer"]
+        if target is None or viewer is None or not hasattr(viewer, "animate_move"):
+            return
+        from ..protocol import move_time
+
+        seconds = move_time(self._speed(), np.asarray(target) - self.arm.steps)
+        seconds *= self.arm.clock.timescale  # wall seconds per arm second
+        viewer.animate_move(target, seconds, start=self.arm.steps)
 
     def stop(self) -> None:
         """Ask the job to stop (thread-safe; it stops after, or in, the move it is on)."""
@@ -251,39 +284,28 @@ class JobRunner:
         return self._job.run()
 
     def _lead_in(self, planner):
-        """The job's first move, made while ``planner`` computes the plan (see ``lead_in``):
-        shown first, then the planner started, then the move sent (the planner's work
-        would otherwise hold the view back)."""
+        """The job's first move (found and shown by ``start()``), made while ``planner``
+        computes the plan."""
         from ..client import Stopped
 
-        try:
-            target = lead_in(self.arm.steps, self.strokes, **self._plan_options)
-        except Exception:  # bad strokes or options: planning says what is wrong
-            target = None
-        if target is None or self._stop_asked:
+        target, viewer = self._lead_target, self._job_options["viewer"]
+        if target is None:
             return
-        speed, viewer = self._job_options["speed"], self._job_options["viewer"]
-        if speed is None:
-            speed = self.arm.speed
-        if self._job_options["controller"] is not None:
-            speed = self._job_options["controller"].initial_speed
-        if viewer is not None and hasattr(viewer, "animate_move"):
-            from ..protocol import move_time
-
-            seconds = move_time(speed, np.asarray(target) - self.arm.steps)
-            seconds *= self.arm.clock.timescale  # wall seconds per arm second
-            viewer.animate_move(target, seconds, start=self.arm.steps)
-        planner.start()
-        clock = self.arm.clock  # the simulator's model time, a real arm's wall clock
-        t0 = clock.now()
-        try:
-            self.arm.pabs(target, speed=speed, fresh=False)  # the job plans from the registers
-            self.lead_moves = 1
-        except Stopped:
-            self._stop_asked = True
-        self.lead_seconds = clock.now() - t0
-        if viewer is not None:
-            viewer.show_steps(self.arm.steps)
+        if not self._stop_asked:
+            planner.start()
+            clock = self.arm.clock  # the simulator's model time, a real arm's wall clock
+            t0 = clock.now()
+            try:
+                self.arm.pabs(target, speed=self._speed(), fresh=False)  # plans from the registers
+                self.lead_moves = 1
+            except Stopped:
+                self._stop_asked = True
+            self.lead_seconds = clock.now() - t0
+        if viewer is None:
+            return
+        if self._stop_asked and hasattr(viewer, "stop_animation"):
+            viewer.stop_animation()  # STOP came before the move's end: the view stops too
+        viewer.show_steps(self.arm.steps)
 
     def summary(self) -> str:
         """One line for the student: what the job is doing, or how it ended.
