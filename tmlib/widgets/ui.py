@@ -27,6 +27,7 @@ sheet draws from the keyboard too (``tmlib.widgets.canvas.KEYBOARD_HELP``).
 from __future__ import annotations
 
 import html
+import threading
 import weakref
 
 import ipywidgets as w
@@ -206,6 +207,7 @@ class SketchPad(w.VBox, _Messages):
             speed=speed, controller=controller, use_approach=use_approach, plan_options=plan_options
         )
         self.runner = None
+        self._busy_lock = threading.RLock()  # draw_it and the job's end, in two threads
         self.last_frames = None
         mark = self.model.to_pixels([_arm.CAL_PT[:2]])[0].tolist()
         self.canvas = SketchCanvas(
@@ -421,8 +423,7 @@ class SketchPad(w.VBox, _Messages):
         except ValueError as e:
             self.say(str(e), error=True)
             return None
-        self.progress.value, self.progress.max = 0, 1
-        self.runner = JobRunner(
+        runner = JobRunner(
             self.arm,
             strokes,
             viewer=self.view,
@@ -430,14 +431,19 @@ class SketchPad(w.VBox, _Messages):
             on_done=self._job_done,
             **self._job_options,
         )
-        self.say("planning...")
-        try:
-            self._busy(True)
-            self.runner.start()
-        except ArmBusy:  # another job claimed the arm since the check above
-            self._busy(False)
-            self.say(_BUSY, True)
-            return None
+        # The job first (its first move goes to the view at once), then the widgets'
+        # updates: on a busy machine each message on the way delays the ones after it.
+        with self._busy_lock:
+            try:
+                runner.start()
+            except ArmBusy:  # another job claimed the arm since the check above
+                self.say(_BUSY, True)
+                return None
+            self.runner = runner
+            if runner.running:  # else it has ended already, and said so
+                self._busy(True)
+                self.progress.value, self.progress.max = 0, 1
+                self.say("planning...")
         if wait:
             self.runner.wait()
         return self.runner
@@ -458,8 +464,9 @@ class SketchPad(w.VBox, _Messages):
         _arm_moved(self.arm)
 
     def _job_done(self, runner):
-        self._busy(False)
-        self.say(runner.summary(), error=runner.state == "failed")
+        with self._busy_lock:  # never before draw_it has shown the job as started
+            self._busy(False)
+            self.say(runner.summary(), error=runner.state == "failed")
         _arm_moved(self.arm)
 
     def resume(self, wait: bool = False):
