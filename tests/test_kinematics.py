@@ -622,13 +622,59 @@ def test_cart_cmd_names_a_pose_that_is_not_a_number():
 
 def test_the_table_edge_is_the_same_whether_or_not_a_block_is_clearly_fine():
     """cart_cmd's quick look at a block's extremes and its full per-row checks must put the
-    table top at the same z (-TABLE_TOLERANCE, inclusive): a row behind the base makes a
-    block's radii straddle the body, which sends it through the full checks."""
+    table top at the same z (-TABLE_TOLERANCE, inclusive), for the finger centre and for
+    the wrist (a level hand: the same z). A row behind the base makes a block's radii
+    straddle the body, which sends it through the full checks."""
     behind = [-1.7, 0.3, 5, -150, 0, 0]  # reached over the top, accepted
     for z, ok in [(-arm.TABLE_TOLERANCE, True), (-2 * arm.TABLE_TOLERANCE, False)]:
-        for rows in ([[6, 0, z, -90, 0, 0]], [[6, 0, z, -90, 0, 0], behind]):
-            if ok:
-                cart_cmd(rows)
-            else:
-                with pytest.raises(Unreachable, match="^row 0: .* in the table"):
+        for pose in ([6, 0, z, -90, 0, 0], [14, 0, z, 0, 0, 0]):  # hand down, hand level
+            for rows in ([pose], [pose, behind]):
+                if ok:
                     cart_cmd(rows)
+                else:
+                    with pytest.raises(Unreachable, match="^row 0: .* in the table"):
+                        cart_cmd(rows)
+
+
+BEHIND = [-1.7, 0.3, 5, -150, 0, 0]  #: reached over the top, accepted
+BEHIND_SHORT = [-1.7, 0.3, 7, -165, 0, 0]  #: the same, for a 3 in hand
+
+
+@pytest.mark.parametrize(
+    "edge, inside, hand, behind",
+    [
+        # the finger centre on the body's surface, the hand pointing in at it
+        (
+            [1.625, 0, 2, -180, 0, 0],
+            [1.625 - 1e-9, 0, 2, -180, 0, 0],
+            None,
+            BEHIND,
+        ),
+        # the finger centre at the shoulder's height, nearer the axis than the body's surface
+        (
+            [1.5, 0, arm.H, -90, 0, 0],
+            [1.5, 0, arm.H - 1e-9, -90, 0, 0],
+            None,
+            BEHIND,
+        ),
+        # the wrist on the body's surface: a level 3 in hand, its finger 4.625 in out
+        (
+            [4.625, 0, 7.6, 0, 0, 0],
+            [4.625 - 1e-9, 0, 7.6, 0, 0, 0],
+            3.0,
+            BEHIND_SHORT,
+        ),
+    ],
+)
+def test_the_bodys_surface_and_the_shoulders_height_are_outside_the_body_in_both_checks(
+    edge, inside, hand, behind
+):
+    """The body is |r| < BODY_RADIUS below the shoulder (z < H), for the finger centre and
+    the wrist: its surface and the shoulder's height are outside, and a nanometre in is
+    refused, both in cart_cmd's quick look at a block and in its full per-row checks."""
+    assert arm.BODY_RADIUS == 1.625
+    for rows in ([edge], [edge, behind]):
+        cart_cmd(rows, hand_length=hand)
+    for rows in ([inside], [inside, behind]):
+        with pytest.raises(Unreachable, match="^row 0: .* into the body"):
+            cart_cmd(rows, hand_length=hand)
