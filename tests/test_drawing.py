@@ -758,6 +758,25 @@ def test_segment_distances_along_inside_and_beyond_a_segment():
     assert planning.segment_distances(p, b, a)[:, 0] == pytest.approx(expect, abs=1e-7)
 
 
+def test_a_plan_keeps_the_settings_it_was_planned_with():
+    strokes = [[(6.0, 0.0), (7.0, 0.0)], [(6.5, 1.0)]]
+    plan = plan_drawing(
+        strokes, tolerance=0.02, clearance=0.7, roll=10, roll_frame="cartesian", grip=0.3
+    )
+    settings = (plan.tolerance, plan.clearance, plan.roll, plan.roll_frame, plan.grip)
+    assert settings == (0.02, 0.7, 10.0, "cartesian", 0.3)
+    assert all(type(v) is float for v in settings if v != "cartesian")
+    assert len(plan.strokes) == 2 and np.array_equal(plan.strokes[0], strokes[0])
+
+
+def test_bow_floor_holds_the_pen_at_its_grip_up_to_the_fingers_range():
+    assert bow_floor((6, 0), (7, 0), grip=3.0) == 1
+    with pytest.raises(
+        Unreachable, match=r"^stroke 0, point 0 at \(6, 0\) in cannot be drawn: .* grip"
+    ):
+        bow_floor((6, 0), (7, 0), grip=3.01)
+
+
 # --- the floor no plan can beat on a straight line --------------------------------------
 
 
@@ -997,6 +1016,29 @@ def test_the_plan_picture_goes_on_the_axes_it_is_given_without_a_sheet_or_dots()
     assert plot_plan(plan, ax=ax, sheet=None) is ax
     # no outline and no dots: the draw move and its waypoint only
     assert [line.get_color() for line in ax.lines] == ["k", "C1"]
+    plt.close("all")
+
+
+def test_the_plan_picture_keeps_its_line_styles_under_the_course_style():
+    """The course's style cycles dashes and colours: on axes that show something already,
+    the outline and the pen's path must still be solid, the travel dashed, whatever the
+    cycle would give them next."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tmlib.course import figures
+
+    plan = plan_drawing(place([[(0, 0), (1, 0)], [(0, 1)]], size=0.5))
+    with figures.style():
+        _, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1])  # something there already: the cycle has moved on
+        plot_plan(plan, ax=ax)
+        styles = [(line.get_color(), line.get_linestyle()) for line in ax.lines[1:]]
+    kinds = [m.kind for m in plan.moves if m.kind in ("draw", "travel")]
+    pen = {"draw": ("k", "-"), "travel": ("C0", "--")}
+    assert styles == [("0.7", "-")] + [pen[k] for k in kinds] + [("C1", "None"), ("k", "None")]
     plt.close("all")
 
 
