@@ -207,7 +207,7 @@ class SketchPad(w.VBox, _Messages):
             speed=speed, controller=controller, use_approach=use_approach, plan_options=plan_options
         )
         self.runner = None
-        self._busy_lock = threading.RLock()  # draw_it and the job's end, in two threads
+        self._busy_lock = threading.RLock()  # draw_it and its job's thread
         self.last_frames = None
         mark = self.model.to_pixels([_arm.CAL_PT[:2]])[0].tolist()
         self.canvas = SketchCanvas(
@@ -458,9 +458,10 @@ class SketchPad(w.VBox, _Messages):
             button.tooltip = _BUSY if busy else tip
 
     def _progress(self, done, total):
-        self.progress.max = max(int(total), 1)
-        self.progress.value = int(done)
-        self.say(f"drawing: {done} of {plural(total, 'move')}")
+        with self._busy_lock:  # after draw_it has set the bar to 0
+            self.progress.max = max(int(total), 1)
+            self.progress.value = int(done)
+            self.say(f"drawing: {done} of {plural(total, 'move')}")
         _arm_moved(self.arm)
 
     def _job_done(self, runner):
