@@ -385,6 +385,31 @@ def test_a_line_through_the_body_is_caught_between_its_points():
         check_reachable(chord, spacing=0.1)
 
 
+def test_travel_between_strokes_across_the_body_is_refused_naming_its_first_point_inside():
+    """Both dots are reachable, but the pen's travel between them, 0.5 in up, would pass
+    the base 1 in from its axis: refused at the first point of the travel (0.05 in apart)
+    where cart_cmd refuses the hand, in cart_cmd's words."""
+    with pytest.raises(Unreachable) as caught:
+        plan_drawing([[(1.0, -3.0)], [(1.0, 3.0)]])
+    where = re.fullmatch(
+        r"travel to stroke 1 at \((.*)\) in: pose \[(.*), -90, 0, 0\] runs the hand into the "
+        r"body: it would be .* in from the base axis, and below the shoulder .*",
+        str(caught.value),
+    )
+    assert where, caught.value
+    point = [float(c) for c in where.group(1).split(", ")]
+    assert [float(c) for c in where.group(2).split(", ")] == point
+    # the first point of the travel, from above the first dot, that the hand cannot reach
+    travel = [(1.0, y, 0.5) for y in np.arange(-3.0, 3.0001, 0.05)]
+    refused = []
+    for p in travel:
+        try:
+            cart_cmd([*p, -90, 0, 0])
+        except Unreachable:
+            refused.append(p)
+    assert point == pytest.approx(refused[0], abs=1e-9)
+
+
 def test_the_lifted_pen_is_checked_too():
     far = [[(13, 0)]]  # reachable on the paper, not with the pen lifted 8 in
     check_reachable(far, clearance=0.5)
