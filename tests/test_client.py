@@ -460,3 +460,24 @@ def test_a_reopened_simulator_is_the_clients_new_simulator():
         assert arm.simulator.registers == [0] * 6 and arm.registers == (0,) * 6
         assert arm.teach_control and arm.press_stop()
         assert arm.read().inputs.key_name == "STOP"
+
+
+def test_a_roll_in_the_tables_frame_off_the_x_axis_with_the_pen_up_and_pressed():
+    # off the x axis the arm's roll and the table's (cartesian) roll differ by the base
+    # angle (Eqn 10); a move asked in the table's frame must come out in it, also with the
+    # pen pressed onto the paper, where the client solves the pose itself
+    with Teachmover("teachmover://sim?timescale=0&pose=Cal+Pt") as arm:
+        arm.prel_cart([0, 3, 1, 0, 0, 0])
+        x, y = arm.cart_disp()[:2]
+        base = math.degrees(math.atan2(y, x))
+        assert arm.cart_disp("cartesian")[4] - arm.cart_disp()[4] == pytest.approx(base, abs=0.3)
+        for d in ([0, 0, 0, 0, 20, 0], [0, 0, -0.9, 0, 0, 0]):
+            before = arm.cart_disp("cartesian")
+            arm.prel_cart(d, roll_frame="cartesian")
+            assert arm.cart_disp("cartesian") == pytest.approx(before + d, abs=0.3)
+        arm.approach()
+        assert arm.cart_disp()[2] < 0  # pressed: below the table top
+        before = arm.cart_disp("cartesian")
+        d = [0, 1, 0, 0, -20, 0]
+        arm.prel_cart(d, roll_frame="cartesian")
+        assert arm.cart_disp("cartesian") == pytest.approx(before + d, abs=0.3)

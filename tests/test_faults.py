@@ -14,6 +14,7 @@ import pytest
 from tests.fake_arm import FakeArm
 from tmlib import Teachmover, kinematics, paths, protocol
 from tmlib.errors import (
+    ApproachFailed,
     BadReply,
     CommandRefused,
     PortError,
@@ -685,3 +686,193 @@ def test_after_a_program_or_the_teach_control_the_grip_squeezes_nothing(hand_ove
         hand_over(arm, fake)
         assert agrees(arm, fake)
         assert arm.cart_disp(fresh=False) == pytest.approx(kinematics.cart_disp(arm.steps))
+
+
+# --- speeds, approach's loops, the pen's depth, reset, the program dump ------------------
+
+
+def sp_of(line):
+    return int(line.split(" ")[1].split(",")[0])
+
+
+def test_every_motion_moves_at_the_speed_asked():
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        arm.pabs(CAL + [10, 0, 0, 0, 0, 0], speed=100)
+        arm.prel_cart([0, 0, 0.5, 0, 0, 1], speed=110)
+        arm.step([5, 0, 0, 0, 0, 0], speed=120, out=3)
+        arm.close_hand(speed=130)
+        arm.grip(speed=140)  # closes at its own speed, squeezes at the one asked
+        sent = [s for s in fake.sent_since(n) if s != "@READ"]
+        assert [s.split(" ")[0] for s in sent] == ["@STEP"] * 3 + ["@CLOSE"] * 2 + ["@STEP"]
+        assert [sp_of(s) for s in sent[:3]] == [100, 110, 120]
+        assert sent[2] == "@STEP 120,5,0,0,0,0,0,3"  # the output bits go along
+        assert sent[3:5] == ["@CLOSE 130", "@CLOSE"]
+        assert sent[5] == "@STEP 140,0,0,0,0,0,-32"
+
+
+TOUCHED = b"1\r0,0,0,0,0,0,252\r"  # at Cal Pt, the pen's switch (input 1, active low) closed
+OPEN = b"1\r0,0,0,0,0,0,254\r"
+
+
+def hand_moves(fake, n):
+    """Where each @STEP sent after line ``n`` takes the hand from Cal Pt, and its SP."""
+    moves = []
+    for line in fake.sent_since(n):
+        if line.startswith("@STEP"):
+            delta = [int(v) for v in line.split(",")[1:7]]
+            moves.append((sp_of(line), kinematics.cart_disp(CAL + delta)))
+    return moves
+
+
+def test_approach_rises_off_the_paper_touches_and_backs_off_one_step():
+    # the fake's @READ says: pressed, pressed, lifted, lifted, touching
+    with rig() as (arm, fake):
+        for reply in (TOUCHED, TOUCHED, OPEN, OPEN, TOUCHED):
+            fake.fault(word="READ", reply=reply, move=False)
+        n = len(fake.lines)
+        pose = arm.approach(step=0.04, speed=100)
+        moves = hand_moves(fake, n)
+        assert fake.sent_since(n).count("@READ") == 5
+        assert [sp for sp, _ in moves] == [100] * 4
+        for (_, hand), dz in zip(moves, (0.04, 0.04, -0.04, 0.04), strict=True):
+            assert hand == pytest.approx([5, 0, dz, -90, 0, 0], abs=0.005)  # only z moves
+        assert pose == pytest.approx([5, 0, 0.04, -90, 0, 0], abs=0.005)
+
+
+@pytest.mark.parametrize("rising", [True, False])
+def test_approach_gives_up_just_past_its_travel(rising):
+    # 0.08 in of travel is two 0.04 in steps: the third goes past it, then it gives up
+    with rig() as (arm, fake):
+        for _ in range(4):
+            fake.fault(word="READ", reply=TOUCHED if rising else OPEN, move=False)
+        n = len(fake.lines)
+        if rising:
+            message = "the touch sensor stayed closed over 0.12 in of rise"
+        else:
+            message = "no surface within 0.08 in below the pen"
+        with pytest.raises(ApproachFailed, match=f"^{message}$"):
+            arm.approach(step=0.04, max_travel=0.08)
+        moves = hand_moves(fake, n)
+        assert len(moves) == 3
+
+
+@pytest.mark.parametrize("step", [0.0, -0.04, 0.5000001, 1.0])
+def test_approach_refuses_a_step_out_of_range(step):
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        with pytest.raises(ValueError, match=rf"^step must be between 0 and 0.5 in, got {step}$"):
+            arm.approach(step=step)
+        assert fake.sent_since(n) == []
+
+
+def test_approach_takes_a_half_inch_step():
+    # just inside the largest step: taken; from the table top it goes 0.5 in down, past
+    # what the pen's spring allows, so it is refused there and approach says why
+    with rig() as (arm, fake):
+        fake.fault(word="READ", reply=OPEN, move=False)
+        with pytest.raises(ApproachFailed, match="reached 0.25 in below the table top"):
+            arm.approach(step=0.5)
+
+
+def test_a_pen_not_pressed_may_not_go_below_the_table():
+    # at Cal Pt the pen is on the table top (z = 0), not pressed: no depth is allowed
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        with pytest.raises(Unreachable):
+            arm.prel_cart([0, 0, -0.02, 0, 0, 0])
+        assert fake.sent_since(n) == []
+        arm.prel_cart([1, 0, 0, 0, 0, 0])  # along the table top: fine
+        assert len(fake.sent_since(n)) == 1
+
+
+def test_a_reset_zeroes_the_registers_and_the_squeeze():
+    with rig() as (arm, fake):
+        arm.prel([0, 0, 0, 0, 0, 300])
+        arm.grip()
+        arm.step([20, 0, 0, 0, 0, 0])
+        arm.reset()  # the arm now stands at Home, says the caller
+        assert arm.pose == "Home" and arm.registers == (0,) * 6 and agrees(arm, fake)
+        home = kinematics.named_pose_steps("Home")
+        assert arm.cart_disp(fresh=False) == pytest.approx(kinematics.cart_disp(home))
+        n = len(fake.lines)
+        arm.step([-7, 0, 0, 0, 0, 0])
+        assert fake.sent_since(n) == [step_line([-7, 0, 0, 0, 0, 0])]
+        assert fake.registers[0] == -7
+
+
+def test_closing_the_hand_again_leaves_no_squeeze():
+    with rig() as (arm, fake):
+        arm.prel([0, 0, 0, 0, 0, 300])
+        arm.grip()
+        arm.close_hand()
+        assert arm.cart_disp(fresh=False) == pytest.approx(kinematics.cart_disp(arm.steps))
+
+
+def test_a_program_dump_may_take_the_wire_time_of_every_step():
+    # 53 steps of up to 40 characters: 2.2 s at 9600 baud, far past the 0.3 s slack
+    with rig() as (arm, fake):
+        arm.qwrite(0, CAL, speed=200)
+        fake.fault(word="QDUMP", after=1.0)
+        with within(5):
+            assert arm.qdump() == [(0, 1, 200, [0] * 6)]
+
+
+def test_a_bad_program_row_is_a_bad_reply_and_the_position_unknown():
+    with rig() as (arm, fake):
+        fake.program[0] = [1, 2]
+        with pytest.raises(BadReply, match=rf"in reply to '@QDUMP' on {re.escape(fake.device)}$"):
+            arm.qdump()
+        assert not arm.position_known
+        n = len(fake.lines)
+        arm.step([3, 0, 0, 0, 0, 0])
+        assert fake.sent_since(n) == ["@READ", step_line([3, 0, 0, 0, 0, 0])]
+
+
+def test_a_program_dump_on_an_echoing_line():
+    with rig(echo=True) as (arm, fake):
+        arm.qwrite(0, CAL, speed=200)
+        assert arm.qdump() == [(0, 1, 200, [0] * 6)]
+
+
+def test_a_dead_line_names_the_call_that_was_not_sent():
+    with rig() as (arm, fake):
+        fake.fault(word="STEP", reply=b"", cut=True)
+        with pytest.raises(PortError):
+            arm.step([50, 0, 0, 0, 0, 0])
+        for call, name in (
+            (lambda: arm.pabs(CAL), "'pabs'"),
+            (lambda: arm.pabs(CAL, fresh=False), "'pabs'"),
+            (lambda: arm.prel_cart([0, 0, 1, 0, 0, 0]), "'prel_cart'"),
+            (lambda: arm.step([1, 0, 0, 0, 0, 0]), "'@STEP 240,1,0,0,0,0,0'"),
+        ):
+            with pytest.raises(PortError, match=f": {name} was not sent on "):
+                call()
+
+
+def test_a_pabs_read_that_fails_says_it_reads_before_every_move():
+    with rig() as (arm, fake):
+        fake.fault(word="READ", reply=b"")
+        with within(), pytest.raises(TeachmoverError) as e:
+            arm.pabs(CAL + [5, 0, 0, 0, 0, 0])
+        assert "position is unknown (it is read before every move)" in str(e.value)
+
+
+def test_pabs_refuses_a_path_into_the_table_before_reading():
+    # planned on the registers it knows: the refusal costs no @READ
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        arm.pabs(kinematics.cart_cmd([0.3, 2.5, 0.1, -90, 0, 0]))
+        n = len(fake.lines)
+        with pytest.raises(Unreachable):
+            arm.pabs(kinematics.cart_cmd([0.3, -12, 0.1, -90, 0, 0]))
+        assert fake.sent_since(n) == []
+
+
+def test_fresh_overrides_the_cache_both_ways():
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        arm.pabs(CAL + [5, 0, 0, 0, 0, 0], fresh=False)
+        assert fake.sent_since(n) == [step_line([5, 0, 0, 0, 0, 0])]
+        arm.trust_cache = True
+        arm.cart_disp(fresh=True)
+        assert fake.sent_since(n)[1:] == ["@READ"]
