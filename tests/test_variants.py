@@ -227,6 +227,16 @@ def test_the_other_students_finished_notebook_gets_full_marks_too(course, tmp_pa
     assert res["score"] == 18, res["output"] + json.dumps(res["tests"], indent=1)
 
 
+def test_a_students_finished_notebook_02_gets_full_marks_with_their_numbers(course, tmp_path):
+    nb = _solution_for(course, "ada@uni.edu", NB02)
+    key = course["keys"][NB02.name]
+    res = _grade(nb, key, tmp_path, "ada@uni.edu", NB02.name)
+    total = sum(e["points"] for e in key["exercises"])
+    assert res["score"] == total, res["output"] + json.dumps(res["tests"], indent=1)
+    numbers = _numbers_in(_released(course, "ada@uni.edu", NB02))
+    assert f"theta1 at ({numbers.point_x:g}, {numbers.point_y:g})" in by_id(res)["2.1"]["output"]
+
+
 def test_editing_the_numbers_cell_answers_another_question_and_scores_zero_for_it(course, tmp_path):
     own = _numbers_in(_released(course, "carl42")).elbow_move
     other = 100 if own != 100 else 101
