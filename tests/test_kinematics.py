@@ -461,6 +461,7 @@ def _angles(poses_deg, roll_frame, hand_length):
         ([5, 0, 0, -90, 400, 0], ["roll at 400.0 deg", "-360 to 360 deg"]),
         ([5, 0, 0, -90, 0, 3.5], ["grip at 3.5 in", "0 to 3 in"]),
         ([5, 0, 0, -90, 0, -0.1], ["grip at -0.1 in"]),
+        ([5.123456, 0.25, -0.5, -90, 0, 0], ["pose [5.1235, 0.25, -0.5, -90, 0, 0] puts"]),
         ([5, float("nan"), 0, -90, 0, 0], ["[5, nan, 0, -90, 0, 0]", "not a finite number"]),
         ([5, 0, float("inf"), -90, 0, 0], ["inf", "not a finite number"]),
     ],
@@ -474,10 +475,11 @@ def test_unreachable_names_the_point_the_joint_and_the_limit(pose, words):
 
 
 def test_an_array_names_its_first_offending_row():
-    poses = np.tile([8.0, 0, 0, -90, 0, 0], (6000, 1))
-    poses[5003] = [5, 0, -2, -90, 0, 0]  # in the table, in the second block
-    poses[5100] = [30, 0, 0, -90, 0, 0]  # out of reach, later
-    with pytest.raises(Unreachable, match=r"^row 5003: pose \[5, 0, -2, -90, 0, 0\] puts"):
+    # cart_cmd works in blocks of 8192 rows: the row is named, and shown, from the second
+    poses = np.tile([8.0, 0, 0, -90, 0, 0], (12000, 1))
+    poses[9003] = [5.25, 0, -2, -90, 0, 0]  # in the table, in the second block
+    poses[9100] = [30, 0, 0, -90, 0, 0]  # out of reach, later
+    with pytest.raises(Unreachable, match=r"^row 9003: pose \[5.25, 0, -2, -90, 0, 0\] puts"):
         cart_cmd(poses)
     poses[17] = [5, 0, 0, -90, 0, 9]
     with pytest.raises(Unreachable, match="^row 17: .*grip"):
@@ -657,6 +659,8 @@ BEHIND_SHORT = [-1.7, 0.3, 7, -165, 0, 0]  #: the same, for a 3 in hand
             None,
             BEHIND,
         ),
+        # the wrist at the shoulder's height, 1 in from the axis: a level 3 in hand
+        ([4.0, 0, arm.H, 0, 0, 0], [4.0, 0, arm.H - 1e-9, 0, 0, 0], 3.0, BEHIND_SHORT),
         # the wrist on the body's surface: a level 3 in hand, its finger 4.625 in out
         (
             [4.625, 0, 7.6, 0, 0, 0],
@@ -678,3 +682,20 @@ def test_the_bodys_surface_and_the_shoulders_height_are_outside_the_body_in_both
     for rows in ([inside], [inside, behind]):
         with pytest.raises(Unreachable, match="^row 0: .* into the body"):
             cart_cmd(rows, hand_length=hand)
+
+
+def test_a_joint_range_forgives_a_nanoradian_of_rounding_and_no_more():
+    """within_ranges (and cart_cmd) let a range's end be passed by 1e-9 rad (or in, for the
+    grip), for rounding only: exactly that is inside, twice that is outside."""
+    q = np.array([0.0, 45 * DEG, -73 * DEG, -163 * DEG, 0.0, 0.5])  # far inside all ranges
+    for index, name in [(0, "base"), (4, "roll"), (5, "grip")]:  # ranges of one joint each
+        lo, hi, _ = arm.JOINT_LIMITS[name]
+        for value, ok in [
+            (hi + 1e-9, True),
+            (hi + 2e-9, False),
+            (lo - 1e-9, True),
+            (lo - 2e-9, False),
+        ]:
+            edge = q.copy()
+            edge[index] = value
+            assert kinematics.within_ranges(edge) == ok, (name, value)
