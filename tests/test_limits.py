@@ -290,6 +290,11 @@ def test_check_steps_allows_the_arms_resolution_into_the_body_and_no_more():
     kinematics.check_steps(unrounded_registers([edge + hair, 0, 2, -90, 0, 0]))
     with pytest.raises(Unreachable, match=r"into the body: it would be 1\.612 in from the base"):
         kinematics.check_steps(unrounded_registers([edge - hair, 0, 2, -90, 0, 0]))
+    # the body ends at the shoulder's height, less the same resolution
+    top = arm.H - arm.RESOLUTION
+    kinematics.check_steps(unrounded_registers([1.5, 0, top + hair, -90, 0, 0]))
+    with pytest.raises(Unreachable, match="into the body: it would be 1.500 in"):
+        kinematics.check_steps(unrounded_registers([1.5, 0, top - hair, -90, 0, 0]))
 
 
 def test_the_planner_refuses_a_stroke_it_cannot_reach_and_names_it():
