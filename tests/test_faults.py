@@ -876,3 +876,23 @@ def test_fresh_overrides_the_cache_both_ways():
         arm.trust_cache = True
         arm.cart_disp(fresh=True)
         assert fake.sent_since(n)[1:] == ["@READ"]
+
+
+@pytest.mark.parametrize(
+    "steps, message",
+    [
+        ([0, 0, 0, 0, 0], r"^steps must be 6 integers \(one per motor\), got 5$"),
+        ([0] * 7, r"^steps must be 6 integers \(one per motor\), got 7$"),
+        ([0, 0.5, 0, 0, 0, 0], r"^steps\[1\] \(shoulder\) must be an integer, got 0.5$"),
+        ([32768, 0, 0, 0, 0, 0], r"^steps\[0\] \(base\) must be between -32768 and 32767, got 3"),
+    ],
+)
+def test_a_program_step_that_is_not_6_integers_is_refused_naming_it(steps, message):
+    # a wrong count once failed inside zip, naming no argument, and 0.5 was stored as 0
+    with rig() as (arm, fake):
+        n = len(fake.lines)
+        with pytest.raises(protocol.ProtocolError, match=message):
+            arm.qwrite(0, steps)
+        assert fake.sent_since(n) == [] and fake.program == {}
+        arm.qwrite(0, list(CAL))  # six integers: stored
+        assert fake.program[0] == protocol.pack_step(240, [0] * 6)

@@ -846,8 +846,9 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         tmlib.errors.Unreachable: pose [-3.6692, 17.5484, 7.68, 0, 0, 0] needs the base at \
 101.8 deg, past its range of -90 to 90 deg (base angle theta1)
         """
+        steps = protocol.check_steps(steps, "steps")  # 6 integers, as pabs's p
         sp = self.speed if speed is None else speed
-        target = [int(s) - int(o) for s, o in zip(steps, self._origin, strict=True)]
+        target = [s - int(o) for s, o in zip(steps, self._origin, strict=True)]
         line = protocol.qwrite_cmd(n, protocol.pack_step(sp, target), rc=self.recognition_char)
         kinematics.check_steps(np.asarray(steps, dtype=np.int64))
         self._command(line, reply_chars=2)
