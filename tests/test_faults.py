@@ -896,3 +896,13 @@ def test_a_program_step_that_is_not_6_integers_is_refused_naming_it(steps, messa
         assert fake.sent_since(n) == [] and fake.program == {}
         arm.qwrite(0, list(CAL))  # six integers: stored
         assert fake.program[0] == protocol.pack_step(240, [0] * 6)
+
+
+def test_a_close_may_take_the_hands_whole_travel():
+    # @CLOSE allows for 3 in more than the opening (4.5 s at SP 245 from shut): the arm
+    # answers after 1.5 s here, five times the slack
+    with rig() as (arm, fake):
+        fake.fault(word="CLOSE", after=1.5)
+        with within(5):
+            arm.close_hand()
+        assert agrees(arm, fake)
