@@ -450,7 +450,12 @@ def _angles(poses_deg, roll_frame, hand_length):
 @pytest.mark.parametrize(
     "pose, words",
     [
-        ([20, 0, 0, -90, 0, 0], ["[20, 0, 0, -90, 0, 0]", "out of reach", "14 in"]),
+        # the wrist LL(0) = 3.928 in above (20, 0, 0), the shoulder at z = H = 7.68:
+        # hypot(20, 3.928 - 7.68) = 20.349 in apart
+        (
+            [20, 0, 0, -90, 0, 0],
+            ["[20, 0, 0, -90, 0, 0]", "out of reach", "be 20.349 in from", "14 in"],
+        ),
         ([5, 0, -0.5, -90, 0, 0], ["in the table", "z = -0.500"]),
         ([1.0, 0.2, 2, -90, 0, 0], ["into the body", "1.625 in"]),
         ([-5, 0.1, 0, -90, 0, 0], ["shoulder at -79.6 deg", "-35 to 144 deg"]),
@@ -699,3 +704,18 @@ def test_a_joint_range_forgives_a_nanoradian_of_rounding_and_no_more():
             edge = q.copy()
             edge[index] = value
             assert kinematics.within_ranges(edge) == ok, (name, value)
+
+
+def test_the_reach_ends_at_2l_and_its_tolerance_inclusive_in_both_checks():
+    """A level 3 in hand at the shoulder's height puts the wrist x - 3 in straight out from
+    the shoulder: at 2L + REACH_TOLERANCE (the arm straight, every joint at 0) it is
+    accepted, the next float out is refused, in a block the quick look vouches for and in
+    one it sends through the full checks (a row behind the base)."""
+    edge = 2 * arm.L + arm.REACH_TOLERANCE + 3.0
+    assert edge - 3.0 == 2 * (arm.L + 0.5 * arm.REACH_TOLERANCE)  # no rounding on the way
+    past = np.nextafter(edge, np.inf)
+    for rows in ([[edge, 0, arm.H, 0, 0, 0]], [[edge, 0, arm.H, 0, 0, 0], BEHIND_SHORT]):
+        assert cart_cmd(rows, hand_length=3.0)[0].tolist() == [0] * 6
+    for rows in ([[past, 0, arm.H, 0, 0, 0]], [[past, 0, arm.H, 0, 0, 0], BEHIND_SHORT]):
+        with pytest.raises(Unreachable, match="^row 0: .* is out of reach"):
+            cart_cmd(rows, hand_length=3.0)
