@@ -372,7 +372,7 @@ class Exercise:
 
     # --- asking the student's code -----------------------------------------------
 
-    def ask(self, name: str, *args):
+    def ask(self, name: str, *args):  # pragma: no mutate block (its caller is sys._getframe(1))
         """The student's function ``name`` called with ``args``: their answer.
 
         In a notebook it is called at once; while grading, in the student's
@@ -382,7 +382,7 @@ class Exercise:
             return _asker(name, args)
         return _lookup(name, sys._getframe(1))(*args)
 
-    def value(self, name: str):
+    def value(self, name: str):  # pragma: no mutate block (as ask)
         """The student's variable ``name`` (as plain data, while grading)."""
         if _asker is not None:
             return _asker(name, None)
