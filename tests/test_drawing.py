@@ -417,6 +417,26 @@ def test_the_lifted_pen_is_checked_too():
         check_reachable(far, clearance=8)
 
 
+def test_the_planner_checks_the_lifted_pen_and_the_lines_between_points_first():
+    """Before planning anything, plan_drawing asks check_reachable about the pen lifted
+    by the plan's own clearance and along each line at the plan's spacing, so the error
+    names the stroke's point or line rather than some waypoint of the planning."""
+    with pytest.raises(
+        Unreachable, match=r"^stroke 0, 8 in above its first point, at \(13, 0, 8\) in"
+    ):
+        plan_drawing([[(13, 0)]], clearance=8)
+    with pytest.raises(
+        Unreachable, match=r"^stroke 0, on the line from point 0 to 1, at \(1, -1\.25\) in cannot"
+    ):
+        plan_drawing([[(1.0, -3.0), (1.0, 3.0)]])
+
+
+def test_the_pen_is_not_rolled_unless_asked():
+    plan = plan_drawing([[(6.0, -1.0), (7.0, 1.0)]])
+    roll = cart_disp(plan.registers[plan.pen_down])[:, 4]
+    assert np.abs(roll).max() < 0.25  # rounding to half-steps leaves about 0.1 deg
+
+
 def test_roll_frames_of_figure_6_13_give_different_wrist_registers():
     stroke = [[(7, 3), (7, 2)]]
     (arm_frame,) = check_reachable(stroke, roll=0, roll_frame="arm")
