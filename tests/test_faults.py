@@ -654,6 +654,15 @@ def test_a_program_longer_than_the_reply_slack_runs():
         assert fake.sent_since(n) == ["@RUN", "@READ"]
 
 
+def test_a_program_this_client_did_not_store_may_run_long():
+    # stored at the Teach Control, say: the client cannot know its length, so it waits long
+    with rig() as (arm, fake):
+        fake.fault(word="RUN", reply=b"1\r", after=1.0)
+        with within(5):
+            arm.run_program()
+        assert agrees(arm, fake)
+
+
 @pytest.mark.parametrize(
     "run, within_s",
     [
@@ -845,6 +854,7 @@ def test_a_dead_line_names_the_call_that_was_not_sent():
             (lambda: arm.pabs(CAL, fresh=False), "'pabs'"),
             (lambda: arm.prel_cart([0, 0, 1, 0, 0, 0]), "'prel_cart'"),
             (lambda: arm.step([1, 0, 0, 0, 0, 0]), "'@STEP 240,1,0,0,0,0,0'"),
+            (lambda: arm.step([1, 0, 0, 0, 0, 0], out=3), "'@STEP 240,1,0,0,0,0,0,3'"),
         ):
             with pytest.raises(PortError, match=f": {name} was not sent on "):
                 call()
