@@ -13,6 +13,7 @@ import tmlib.sim
 from tmlib import kinematics, protocol
 from tmlib.errors import BadValue
 from tmlib.sim import Firmware, Simulator, World
+from tmlib.sim.firmware import Motion
 from tmlib.sim.protocol_teachmover import parse_url
 from tmlib.sim.world import PEN_SWITCH_TRAVEL, SAMPLE_RATE, TOUCH_INPUT
 
@@ -514,3 +515,144 @@ def test_the_probability_rule_imports_no_sympy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+# --- every argument's edges, keys and timing details (mutation testing found these untested) ---
+
+
+@pytest.mark.parametrize(
+    "line, reply",
+    [
+        ("@STEP 0,1,0,0,0,0,0", ["1"]),  # the slowest speed is a speed
+        ("@STEP 245,1,0,0,0,0,0,255", ["1"]),
+        ("@CLOSE 0", ["1"]),
+        ("@CLOSE 245", ["1"]),
+        ("@CLOSE 246", ["0"]),
+        ("@SET 246", ["0"]),
+        ("@SET 1,2", ["0"]),
+        ("@DELAY 0", ["1"]),
+        ("@DELAY 255", ["1"]),
+        ("@DELAY -1", ["0"]),
+        ("@QWRITE 52,0,0,0,0,0,0,0", ["1"]),  # the last of the 53 steps
+        ("@QWRITE -1,0,0,0,0,0,0,0", ["0"]),
+        ("@QWRITE 0,-32768,65535,0,0,0,0,0", ["1"]),  # a word is signed or unsigned 16-bit
+        ("@QWRITE 0,-32769,0,0,0,0,0,0", ["0"]),
+        ("@QWRITE 0,65536,0,0,0,0,0,0", ["0"]),
+        ("@ARM !", ["1"]),  # '!' and '~' are the ends of the printable range
+        ("@ARM ~", ["1"]),
+        ("@ARM X", ["1"]),
+        ("@ARM \x0bB", ["0"]),  # only spaces and tabs set the character off
+    ],
+)
+def test_each_argument_is_taken_at_its_ends_and_refused_just_past(line, reply):
+    assert talk(fast(pen=False, lost_steps=False), line) == reply
+
+
+@pytest.mark.parametrize("sp", [0, 245])
+def test_set_takes_a_speed_at_either_end_and_waits_for_rec(sp):
+    sim = fast(pen=False)
+    sim.write(f"@SET {sp}\r".encode())
+    assert sim.take() == b"" and sim.firmware.pendant
+    sim.press("MODE")
+    assert sim.take() == b"1\r" and not sim.firmware.pendant
+
+
+def test_the_recognition_character_set_by_arm_is_the_one_answered():
+    sim = fast()
+    assert talk(sim, "@ARM !", "@READ", "!READ") == ["1", "1", "0,0,0,0,0,0,254"]
+    assert talk(sim, "!ARM ~", "~RESET") == ["1", "1"]
+
+
+def test_close_runs_at_the_speed_it_is_given():
+    """``@CLOSE 100`` closes at close_period(100), not at the default 245's rate."""
+    world = World(start=[0, 0, 0, 0, 0, 371], pen=False)  # 1 in open: 371 half-steps to shut
+    fw = Firmware(world)
+    line = b"@CLOSE 100\r"
+    fw.receive(line, now=0.0)
+    done = len(line) * CHAR + 371 * protocol.close_period(100) + CHAR
+    fw.advance(done - 1e-6)
+    assert fw.take_output(done - 1e-6) == b""
+    fw.advance(done + 2 * CHAR)
+    assert fw.take_output(done + 2 * CHAR) == b"1\r" and fw.registers[5] == -371
+
+
+def test_close_is_quiet_even_at_the_top_speed():
+    """The hand closes at half rate: no instability, whatever SP (Motion.unstable)."""
+    sim = fast(pen=False, seed=1, pose="Home")
+    talk(sim, "@STEP 240,0,0,0,0,0,742")
+    assert talk(sim, "@CLOSE 245") == ["1"]
+    assert len(sim.last_audio) > 0 and rms(sim.last_audio) < 0.007  # the bang-bang threshold
+
+
+def test_a_key_other_than_stop_does_not_end_a_move():
+    fw = Firmware(World(pen=False))
+    line = b"@STEP 200,400,0,0,0,0,0\r"
+    fw.receive(line, now=0.0)
+    half = len(line) * CHAR + 200 * protocol.step_period(200)
+    fw.press("GRIP", now=half)
+    fw.advance(half + 10)
+    assert fw.take_output(half + 10) == b"1\r" and fw.registers[0] == 400
+    assert protocol.KEYS[fw.last_key] == "GRIP"  # the key is still reported
+
+
+def test_only_rec_or_mode_end_set_and_only_while_set_is_on():
+    sim = fast(pen=False)
+    sim.press("REC")  # no @SET running: nothing to answer
+    assert sim.take() == b""
+    sim.write(b"@SET\r")
+    sim.press("GRIP")  # a key that is not REC or MODE leaves control with the pendant
+    assert sim.take() == b"" and sim.firmware.pendant
+    sim.press("REC")
+    assert sim.take() == b"1\r"
+
+
+def test_an_unknown_key_is_refused_naming_every_key():
+    names = ", ".join([*(n for c, n in protocol.KEYS.items() if c), "REC", "MODE"])
+    assert names.startswith("TRAIN, PAUSE, GRIP") and names.endswith("RUN, REC, MODE")
+    message = f"no Teach Control key 'ENTER': the keys are {names}"
+    with pytest.raises(BadValue, match=re.escape(message)):
+        Firmware().press("ENTER", now=0.0)
+
+
+def test_a_jog_is_instantaneous_and_silent_and_needs_set():
+    fw = Firmware(World(pen=False))
+    message = "the joint keys work only after @SET has handed over control"
+    with pytest.raises(RuntimeError, match=re.escape(message)):
+        fw.jog(0, 1, now=0.0)
+    fw.receive(b"@SET\r", now=0.0)
+    fw.advance(1.0)
+    fw.jog(2, -40, now=1.0)
+    assert fw.registers == [0, 0, -40, 0, 0, 0] and fw.world.motors[2] == -40
+    assert len(fw.world.last_audio) == 0  # the model gives a jog no duration: no sound
+
+
+def test_a_motion_counts_its_steps_and_its_lost_steps_pro_rata_and_no_more():
+    m = Motion(1.0, 0.002, np.array([100, -50, 0, 0, 0, 0]), np.array([10, 4, 0, 0, 0, 0]), 245)
+    counted, lost = m.done(1.1)  # half way
+    assert counted.tolist() == [50, -25, 0, 0, 0, 0] and lost.tolist() == [5, 2, 0, 0, 0, 0]
+    assert counted.dtype.kind == lost.dtype.kind == "i"  # whole half-steps
+    for t in (m.end, m.end + 5.0):  # at and after its end: all of them, not more
+        counted, lost = m.done(t)
+        assert counted.tolist() == [100, -50, 0, 0, 0, 0] and lost.tolist() == [10, 4, 0, 0, 0, 0]
+    assert m.done(0.0)[0].tolist() == [0] * 6  # before its start: none
+    still = Motion(1.0, 0.002, np.zeros(6, np.int64), np.zeros(6, np.int64), 245)
+    assert still.end == 1.0 and still.done(0.5)[0].tolist() == [0] * 6  # done at once
+
+
+def test_a_reply_byte_is_pending_from_the_instant_it_arrives():
+    """The transport waits until next_event() and then asks: the byte must be there then."""
+    fw = Firmware()
+    fw.receive(b"@RESET\r", now=0.0)
+    fw.advance(1.0)
+    first = fw.next_event()
+    assert fw.pending_output(first - 1e-9) == 0
+    assert fw.pending_output(first) == 1 and fw.pending_output(1.0) == 2
+    assert fw.take_output(first) == b"1"
+
+
+def test_quiet_time_counts_a_line_that_gets_no_reply():
+    fw = Firmware()
+    fw.receive(b"BREAD\r", now=0.0)  # another arm's line: no reply, but 6 characters in
+    fw.advance(1.0)
+    assert fw.take_output(1.0) == b""
+    assert fw.quiet_time() == pytest.approx(6 * CHAR)
