@@ -454,7 +454,7 @@ def _angles(poses_deg, roll_frame, hand_length):
         # hypot(20, 3.928 - 7.68) = 20.349 in apart
         (
             [20, 0, 0, -90, 0, 0],
-            ["[20, 0, 0, -90, 0, 0]", "out of reach", "be 20.349 in from", "14 in"],
+            ["[20, 0, 0, -90, 0, 0]", "out of reach", "be 20.349 in from", "reaches 14 in (2L)"],
         ),
         ([5, 0, -0.5, -90, 0, 0], ["in the table", "z = -0.500"]),
         ([1.0, 0.2, 2, -90, 0, 0], ["into the body", "1.625 in"]),
@@ -719,3 +719,9 @@ def test_the_reach_ends_at_2l_and_its_tolerance_inclusive_in_both_checks():
     for rows in ([[past, 0, arm.H, 0, 0, 0]], [[past, 0, arm.H, 0, 0, 0], BEHIND_SHORT]):
         with pytest.raises(Unreachable, match="^row 0: .* is out of reach"):
             cart_cmd(rows, hand_length=3.0)
+
+
+def test_an_elbow_branch_other_than_up_or_down_is_named():
+    for call in (kinematics.inverse, cart_cmd):
+        with pytest.raises(ValueError, match=r"^elbow must be 'up' or 'down', not 'sideways'$"):
+            call([8, 0, 3, -90, 0, 0], elbow="sideways")
