@@ -649,6 +649,33 @@ def test_any_drawing_on_the_sheet_plans_within_tolerance(strokes):
             assert distance_to_polyline(dense, flat).max() <= TOL + BETWEEN_SAMPLES
 
 
+#: Notebook 6's saved output of its house plan (the cell after "plan = plan_drawing(house)").
+NOTEBOOK_6_HOUSE = """\
+<Plan: 39 moves (4 travel, 3 lower, 29 draw, 3 lift) for 3 strokes, within 0.0100 in>
+   0 travel       0       nan  [393, 555, -130, -1, 0, -130]
+   1 lower        0    0.0054  [0, 95, 27, 1, 0, 27]
+   2 draw         0    0.0086  [-131, 2, 20, 0, 0, 20]
+   3 draw         0    0.0084  [-149, 2, 13, -1, 0, 13]
+   4 draw         0    0.0082  [-154, 1, 2, 1, 0, 2]
+   5 draw         0    0.0099  [-162, -2, -9, 0, 0, -9]
+   6 draw         0    0.0097  [-153, -3, -20, 0, 1, -20]
+   7 draw         0    0.0059  [-37, 0, -6, 0, -1, -6]"""
+
+
+def test_the_house_plan_is_what_notebook_6_shows():
+    """Notebook 6 prints the house's plan and its first eight @STEP arguments, and nbval
+    holds its saved output to every run: the planner must still give them (a change to
+    its choices, even a good one, means re-running the notebook and re-reading its text,
+    and updating this copy)."""
+    plan = plan_drawing(place(SHAPES["house"], center=(7.5, 0), size=4))
+    rows = [
+        f"{k:4d} {m.kind:7} {'-' if m.stroke is None else m.stroke:>6} {m.deviation:9.4f}  "
+        f"{rel.tolist()}"
+        for k, (m, rel) in enumerate(zip(plan.moves[:8], plan.relative_steps()[:8], strict=True))
+    ]
+    assert "\n".join([repr(plan), *rows]) == NOTEBOOK_6_HOUSE
+
+
 def test_the_margin_between_samples_is_needed_and_enough():
     """The drawing that once failed: dense sampling finds the pen past TOL by ~1e-6 in,
     which BETWEEN_SAMPLES covers ten times over, while the plan's samples stay within."""
