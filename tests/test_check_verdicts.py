@@ -173,18 +173,20 @@ def test_a_mistake_that_is_no_number_is_passed_over_for_the_next(capsys):
 
 
 def test_equal_shows_the_expected_text_but_not_the_expected_number(capsys):
-    with check.exercise("7.1", points=5) as ex:
+    with check.exercise("7.1", points=6) as ex:
         ex.equal("up", "down", msg="elbow")
         ex.equal(299, 300, msg="steps")
         ex.equal(299, 300, msg="shown", reveal=True)
         ex.equal((1, 2), [1, 2], msg="pair")
         ex.equal([1, 2, 3, 4, 5, 6, 7], [0] * 7, msg="seven")
+        ex.equal(1, 2)
     assert lines(ex) == [
         "  ✗ 0/1  elbow is 'up', expected 'down'",
         "  ✗ 0/1  steps is 299, not the right value",
         "  ✗ 0/1  shown is 299, expected 300",
         "  ✓ 1/1  pair is right",
         "  ✗ 0/1  seven is an array of shape (7,), expected an array of shape (7,)",
+        "  ✗ 0/1  the answer is 1, not the right value",
     ]
 
 
@@ -378,6 +380,32 @@ def test_an_error_inside_the_library_is_placed_in_the_code_that_called_it():
     assert here.startswith(" (in test_an_error_inside_the_library_is_placed_in_the_code_that")
 
 
+def test_an_error_of_the_checks_own_expected_answer_is_not_blamed_on_the_student(capsys):
+    with check.exercise("9.11", points=1) as ex:
+        ex.near(1.0, np.linalg.inv(np.zeros((2, 2)))[0, 0], msg="the answer")
+    assert lines(ex) == [
+        "  ✗ 0/1  the check itself failed, not your code (LinAlgError: Singular matrix)"
+    ]
+    with check.grading(lambda name, args: 1.0), check.exercise("9.12", points=1) as ex:
+        ex.near(ex.ask("f"), np.linalg.inv(np.zeros((2, 2)))[0, 0], msg="the answer")
+    assert lines(ex) == [
+        "  ✗ 0/1  the check itself failed, not your code (LinAlgError: Singular matrix)"
+    ]
+
+
+def test_a_library_error_reached_from_the_students_code_is_the_students(capsys):
+    # The same numpy error, but through the student's function (a cell of its own): theirs.
+    ns = {"np": np}
+    exec(compile("def inverse(m):\n    return np.linalg.inv(m)\n", "<cell 5>", "exec"), ns)
+    assert end_with(lambda: ns["inverse"](np.zeros((2, 2)))) == (
+        "  ✗ 0/2  your code raised LinAlgError: Singular matrix (in inverse, line 2)"
+    )
+    a = [1]
+    with check.exercise("9.13", points=1) as ex:  # the check's own line: the answer's shape
+        x, y = a
+    assert lines(ex)[0].startswith("  ✗ 0/1  your code raised ValueError: not enough values")
+
+
 # --- the verdict as a notebook shows it ------------------------------------------------------
 
 
@@ -486,9 +514,11 @@ def test_in_a_notebook_ask_calls_the_callers_function_and_value_reads_its_variab
     assert follow == 371 and joint_angle
     with check.exercise("9.10", points=1) as ex:
         ex.equal(ex.ask("no_such_function"), 1)
-    (line,) = lines(ex)
-    assert line.startswith("  ✗ 0/1  ")
-    assert "NameError: name 'no_such_function' is not defined (did its cell run?)" in line
+    # The grader's words for it too (the kernel's NameError), not "the check itself failed".
+    assert lines(ex) == [
+        "  ✗ 0/1  your code raised NameError: name 'no_such_function' is not defined "
+        "(did its cell run?)"
+    ]
 
 
 # --- which cell defines a name -----------------------------------------------------------------
@@ -511,6 +541,7 @@ def test_in_a_notebook_ask_calls_the_callers_function_and_value_reads_its_variab
         ("!echo f = 1\ng = 2", False),
         ("%load_ext foo\nf = 1", True),
         ("def ff(x):\n    pass\nclass F:\n    pass\nx.f = 1", False),
+        ("def f():\n    %time g()\n    return 1", True),  # a magic inside a def
     ],
 )
 def test_which_cells_define_a_name_at_their_top_level(source, defined):

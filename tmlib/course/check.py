@@ -573,7 +573,8 @@ def _lookup(name: str, frame):
     where = _safely(_defining_cell, name)
     if where:
         raise NotRun(f"`{name}` is not defined: run the cell that defines it ({where[0]})")
-    raise NameError(f"name '{name}' is not defined (did its cell run?)")
+    # The student's, not the check's (raised here, in library code): the grader's words too.
+    raise StudentError(f"NameError: name '{name}' is not defined (did its cell run?)")
 
 
 def _safely(find, *args):
