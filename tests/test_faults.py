@@ -916,3 +916,20 @@ def test_a_close_may_take_the_hands_whole_travel():
         with within(5):
             arm.close_hand()
         assert agrees(arm, fake)
+
+
+def test_a_split_move_carries_a_gripped_block_still_squeezed():
+    # grip() drives the hand 32 half-steps past the switch; a move through the table's
+    # dip, split along the line, must keep that squeeze on every piece, not add it again
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        a = kinematics.cart_cmd([3, 0, 0.1, -90, 0, 0])
+        arm.pabs(a)
+        assert arm.grip() == pytest.approx(0.0)
+        b = kinematics.cart_cmd([12.5, 0, 0.1, -90, 0, 0])
+        b[5] -= 32  # the same squeeze there
+        n = len(fake.lines)
+        arm.pabs(b)
+        ends = split_pieces(fake, n, a + [0, 0, 0, 0, 0, -32])
+        assert len(ends) > 2 and list(arm.steps) == list(b) and agrees(arm, fake)
+        assert all(end[5] - end[2] == b[5] - b[2] for end in ends)  # squeezed all the way
+        assert arm.cart_disp(fresh=False)[5] == pytest.approx(0.0)  # still holding it
