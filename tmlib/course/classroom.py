@@ -1,7 +1,9 @@
 """A whole class graded in one command: ``tmlib-course grade-all``.
 
 Every submission is graded by its own grader process (``tmlib-course grade
---key``, each kernel in its own sandbox), ``jobs`` at a time. A grader that
+--key``, each kernel in its own sandbox), ``jobs`` at a time; on Linux and
+macOS each is forked from one process that imported the grader once for the
+class, and reads the key from a file made once. A grader that
 crashes or hangs costs its student the marks it could not give and nobody
 else's: it is killed at its time limit and the gradebook says why. The output
 folder holds, per student, ``ID/results.json`` and ``ID/feedback.txt``, and
@@ -24,12 +26,14 @@ to the kernel); without a secret every one is graded with the defaults.
 
 from __future__ import annotations
 
+import ast
 import csv
 import io
 import json
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -39,6 +43,7 @@ from ..errors import BadValue
 
 __all__ = ["find_submissions", "folder_name", "read_roster", "read_roster_text", "grade_all"]
 
+_GRADER = ["tmlib.course.grade", "tmlib.course.sandbox", "nbclient"]  # what a grader imports
 _MARGIN = 120.0  # seconds a grader may run past its notebook's limit: kernel start, sandbox
 
 
@@ -84,6 +89,81 @@ def folder_name(student: str) -> str:
     return "".join(c if c.isalnum() or c in "-_.@" else "_" for c in student) or "_"
 
 
+def _imported(key: dict) -> list[str]:
+    """The modules the key's checks import (its context, its checks' own imports).
+
+    >>> _imported({"context": "import numpy as np\\nfrom tmlib import arm",
+    ...            "checks": [{"source": "from . import x\\nimport sympy"}]})
+    ['numpy', 'tmlib', 'sympy']
+    """
+    names = []
+    for source in [key.get("context", "")] + [c.get("source", "") for c in key.get("checks", [])]:
+        try:
+            tree = ast.parse(source)
+        except SyntaxError:
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                names.append(node.module)
+    return list(dict.fromkeys(names))
+
+
+def _processes():
+    """Where grader processes come from: on Linux and macOS, forks of one server
+    process that has imported the grader (``_preload``); else each a fresh interpreter."""
+    import multiprocessing
+
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    return multiprocessing.get_context(method)
+
+
+def _preload(key: dict) -> None:
+    """Have the server that grader processes are forked from import the grader and
+    what the key's checks import: once for the class, not once a submission (a fresh
+    interpreter's start and these imports are seconds of CPU, more than the grader's
+    own work). Each fork is a process of its own, as alone as a started one: what
+    one grader does dies with it. The server starts with the first class graded in
+    this process, with that class's imports."""
+    processes = _processes()
+    if processes.get_start_method() == "forkserver":
+        processes.set_forkserver_preload([*_GRADER, *_imported(key)])
+
+
+def _grader(argv: list[str], env: dict, out: str, err: str) -> None:
+    """A grader process: ``tmlib-course grade ARGV`` in ``env``, printing into files."""
+    os.setsid()  # its own session, as a grader started on its own has
+    os.environ.clear()
+    os.environ.update(env)
+    for fd, path in ((1, out), (2, err)):
+        f = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        os.dup2(f, fd)
+        os.close(f)
+    from . import cli
+
+    sys.exit(cli.main(argv))
+
+
+def _run_grader(argv, env, timeout) -> subprocess.CompletedProcess:
+    """Run ``tmlib-course grade ARGV`` in a grader process of its own, as
+    ``subprocess.run`` would (its output captured, ``TimeoutExpired`` past ``timeout``)."""
+    with tempfile.TemporaryDirectory(prefix="tmlib-grader-") as tmp:
+        out, err = Path(tmp) / "stdout", Path(tmp) / "stderr"
+        process = _processes().Process(target=_grader, args=(argv, env, str(out), str(err)))
+        process.start()
+        process.join(timeout)
+        if process.exitcode is None:
+            process.kill()
+            process.join()
+            raise subprocess.TimeoutExpired(argv, timeout)
+        said = [
+            f.read_text(encoding="utf-8", errors="replace") if f.exists() else ""
+            for f in (out, err)
+        ]
+        return subprocess.CompletedProcess(argv, process.exitcode, *said)
+
+
 def _grade_one(
     notebook, key, out_dir, cell_timeout, total_timeout, unsafe, student=None, secret=None
 ) -> dict:
@@ -102,14 +182,8 @@ def _grade_one(
         env[SECRET_ENV] = secret
     began = time.monotonic()
     try:
-        run = subprocess.run(
-            cmd,
-            capture_output=True,
-            text=True,
-            timeout=total_timeout + _MARGIN,
-            start_new_session=True,
-            env={**env, "PYTHONUNBUFFERED": "1"},
-        )
+        # the arguments after "-m tmlib.course.cli", to a grader forked ready to run them
+        run = _run_grader(cmd[3:], env, timeout=total_timeout + _MARGIN)
         problem = None if run.returncode == 0 else (run.stderr.strip()[-400:] or "no message")
     except subprocess.TimeoutExpired:
         problem = f"the grader ran past {total_timeout + _MARGIN:g} s and was stopped"
@@ -183,7 +257,7 @@ def grade_all(
     def one(student):
         row = _grade_one(
             found[student],
-            key,
+            key_file,
             out_dir / folder_name(student),
             cell_timeout,
             total_timeout,
@@ -196,8 +270,12 @@ def grade_all(
             rows[student] = row
             progress(len(rows), len(todo), student, row)
 
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        list(pool.map(one, todo))
+    _preload(loaded)
+    with tempfile.TemporaryDirectory(prefix="tmlib-grade-all-") as private:
+        key_file = Path(private) / "key.json"  # made once: no grader makes it from a notebook
+        key_file.write_text(json.dumps(loaded), encoding="utf-8")
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            list(pool.map(one, todo))
 
     gradebook = out_dir / "gradebook.csv"
     names = [f"Exercise {e['id']}" for e in exercises]
