@@ -656,3 +656,66 @@ def test_quiet_time_counts_a_line_that_gets_no_reply():
     fw.advance(1.0)
     assert fw.take_output(1.0) == b""
     assert fw.quiet_time() == pytest.approx(6 * CHAR)
+
+
+LONG = "@STEP 100,1,0,0,0,0,0"  # a command to pad out to the line buffer's length
+
+
+@pytest.mark.parametrize(
+    "line, reply",
+    [
+        (LONG + " " * (80 - len(LONG)), ["1"]),  # 80 characters: the buffer holds it
+        (LONG + " " * (81 - len(LONG)), ["0"]),  # 81: refused, though its first 80 are fine
+        ("@RESEX\x08T", ["1"]),  # BS deletes as DEL does
+        ("!READ", []),  # '!' and '~' are recognition characters: another arm's line
+        ("~READ", []),
+        ("\x0c@READ", ["0"]),  # a form feed is not blank space around a line
+        ("@STEP 100,1,0,0,0,0,0\x0b", ["0"]),  # nor a vertical tab around the arguments
+        ("@STEP 100,1,0,0,0,0,0X", ["0"]),
+        ("@READ ,", ["0"]),  # a lone comma is an empty field, not a trailing comma
+        ("@DELAY 5,", ["1"]),  # one argument and a trailing comma
+        ("@DELAY 5 ,", ["1"]),  # and a space before it
+        ("@DELAY 5\x0b,", ["0"]),
+        ("@DELAY 5X,", ["0"]),
+    ],
+)
+def test_the_line_buffer_and_the_separators(line, reply):
+    assert talk(fast(pen=False, lost_steps=False), line) == reply
+
+
+def test_a_firmware_made_without_a_world_has_its_own_and_powers_up_plainly():
+    fw = Firmware()
+    assert fw.outputs == 0 and fw.motor_current and not fw.pendant
+    fw.receive(b"@READ\r@QDUMP\r", now=0.0)  # no program written: QDUMP sends no step
+    fw.advance(1.0)
+    assert fw.take_output(1.0) == b"1\r0,0,0,0,0,0,254\r1\r"
+
+
+def test_motor_current_is_off_after_reset_until_the_next_motion():
+    sim = fast(pen=False)
+    assert talk(sim, "@RESET") == ["1"] and not sim.firmware.motor_current
+    assert talk(sim, "@STEP 200,1,0,0,0,0,0,6", "@STEP 200,1,0,0,0,0,0") == ["1", "1"]
+    assert sim.firmware.motor_current
+    assert sim.firmware.outputs == 6  # a @STEP without OUT leaves the output bits
+
+
+def test_take_output_gives_at_most_size_bytes():
+    fw = Firmware()
+    fw.receive(b"@READ\r", now=0.0)
+    fw.advance(1.0)
+    assert fw.take_output(1.0, size=1) == b"1" and fw.take_output(1.0, size=3) == b"\r0,"
+
+
+def test_advancing_to_next_event_runs_that_event():
+    """The transport advances the firmware to next_event() exactly: the line's CR arriving
+    starts the move, the move's end counts its steps, then the reply's bytes come."""
+    fw = Firmware(World(pen=False))
+    fw.receive(b"@STEP 245,10,0,0,0,0,0\r", now=0.0)
+    cr = fw.next_event()
+    fw.advance(cr)
+    end = fw.next_event()
+    assert end == pytest.approx(cr + 10 * protocol.step_period(245))
+    fw.advance(end)
+    assert fw.registers[0] == 10
+    first = fw.next_event()
+    assert first == pytest.approx(end + CHAR) and fw.take_output(first) == b"1"
