@@ -725,3 +725,13 @@ def test_an_elbow_branch_other_than_up_or_down_is_named():
     for call in (kinematics.inverse, cart_cmd):
         with pytest.raises(ValueError, match=r"^elbow must be 'up' or 'down', not 'sideways'$"):
             call([8, 0, 3, -90, 0, 0], elbow="sideways")
+
+
+def test_a_pose_of_the_wrong_shape_is_named_with_what_is_allowed():
+    """One pose or an (N, 6) array: a 3-D stack of poses is refused, not flattened."""
+    allowed = r"a pose must be 6 numbers \[x, y, z, pitch, roll, grip\] \(or an \(N, 6\) array\)"
+    for call in (cart_cmd, kinematics.inverse):
+        with pytest.raises(ValueError, match=rf"^{allowed}, got shape \(3,\)$"):
+            call([5, 0, 0])
+        with pytest.raises(ValueError, match=rf"^{allowed}, got shape \(2, 2, 6\)$"):
+            call(np.tile([8.0, 0, 3, -90, 0, 0], (2, 2, 1)))
