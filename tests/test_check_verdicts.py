@@ -76,6 +76,14 @@ def test_near_names_the_worst_entry_of_a_matrix(capsys):
     assert lines(ex) == ["  ✗ 0/1  M is off by up to 1 (worst at index (1, 0): got 5, expected 4)"]
 
 
+def test_near_names_the_worst_entry_of_a_vector_by_its_index(capsys):
+    with check.exercise("5.31", points=1) as ex:
+        ex.near([1.0, 2.5, 2.1], [1.0, 2.0, 2.0], tol=0.01, msg="(x, y, z)")
+    assert lines(ex) == [
+        "  ✗ 0/1  (x, y, z) is off by up to 0.5 (worst at index 1: got 2.5, expected 2)"
+    ]
+
+
 def test_near_of_empty_arrays_is_right(capsys):
     with check.exercise("5.4", points=1) as ex:
         ex.near([], np.zeros(0), msg="no points")
@@ -552,7 +560,7 @@ def test_which_cells_define_a_name_at_their_top_level(source, defined):
 
 
 @pytest.fixture
-def shell(tmp_path):
+def shell(tmp_path, monkeypatch):
     """An in-process IPython kernel's shell, as a notebook's (``__session__`` is its path)."""
     from ipykernel.inprocess.ipkernel import InProcessInteractiveShell
     from ipykernel.inprocess.manager import InProcessKernelManager
@@ -561,6 +569,7 @@ def shell(tmp_path):
     km = InProcessKernelManager()
     km.start_kernel()
     sh = km.kernel.shell
+    monkeypatch.setattr(check, "_saved", None)  # as in a fresh kernel: no notebook read yet
     sh.user_ns["__session__"] = str(tmp_path / "01_forward.ipynb")
     sh.run_cell("from tmlib.course import check", store_history=True)
     yield sh
@@ -680,6 +689,26 @@ def test_in_a_kernel_without_a_notebook_path_the_check_works_as_usual(shell, ses
     shell.user_ns["__session__"] = session
     run(shell, NEW)
     run(shell, "follow = 371")
+    assert verdict(shell)[0] == "Exercise 1.1: 2/2"
+
+
+def test_in_a_kernel_a_session_that_is_no_notebook_file_is_not_read(shell, tmp_path):
+    # A console or a script's session: even a file holding a notebook's JSON is not read.
+    old = run(shell, OLD)
+    run(shell, "follow = 371")
+    save(shell, [(NEW, old), ("follow = 371", old + 1)])
+    os.replace(shell.user_ns["__session__"], tmp_path / "01_forward.json")
+    shell.user_ns["__session__"] = str(tmp_path / "01_forward.json")
+    assert verdict(shell)[1] == STEPZ
+
+
+def test_in_a_kernel_a_cell_saved_as_it_ran_is_not_stale_whatever_its_blank_lines(shell):
+    # The saved text and the text that ran are compared without trailing blank space, and
+    # leading blank lines are part of both (IPython drops them from the code it compiles).
+    source = "\n\n" + NEW + "\n\n"
+    count = run(shell, source)
+    follow = run(shell, "follow = 371")
+    save(shell, [(source, count), ("follow = 371", follow)])
     assert verdict(shell)[0] == "Exercise 1.1: 2/2"
 
 
