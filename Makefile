@@ -54,7 +54,9 @@ test-random: $(STAMP)
 # one mutant at a time too), then the score per module less the equivalent mutants
 # (mutation/score.py; goal 90 %). Not in CI: it takes hours the first time, as mutmut
 # reruns only what changed later. The rest of [tool.mutmut]'s only_mutate joins the list
-# when their tests are in its selection.
+# when their tests are in its selection. tmlib/drawing/planning.py alone has 1297 mutants:
+# at load 12-20 on the two shared cores mutmut got through 3-6 a minute (a survivor runs
+# test_drawing and test_limits whole, minutes each), so its first run takes most of a day.
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py
 mutate: $(STAMP)
