@@ -55,8 +55,8 @@ test-random: $(STAMP)
 # (mutation/score.py; goal 90 %). Not in CI: it takes hours the first time, as mutmut
 # reruns only what changed later. The rest of [tool.mutmut]'s only_mutate joins the list
 # when their tests are in its selection. tmlib/drawing/planning.py alone has 1297 mutants:
-# at load 12-20 on the two shared cores mutmut got through 3-6 a minute (a survivor runs
-# test_drawing and test_limits whole, minutes each), so its first run takes most of a day.
+# at load 12-20 on the two shared cores mutmut got through 1.5-4 a minute (a survivor runs
+# test_drawing and test_limits whole, minutes each), so its first run takes 6-14 hours.
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py
 mutate: $(STAMP)
