@@ -861,7 +861,9 @@ def updates(sent, key):
 
 def test_a_notebook_window_keeps_the_scene_in_its_state(frontend):
     """A view rendered later (while the kernel is busy) starts from the state: the
-    scene is there before each batch goes out, numbered as the batch."""
+    scene goes there right after each batch, numbered as the batch (the batch goes
+    first: it is what the views showing wait for), and a view that started between
+    the two catches up from the state."""
     from tmlib.viz import NotebookWindow
 
     window = NotebookWindow()
@@ -872,13 +874,17 @@ def test_a_notebook_window_keeps_the_scene_in_its_state(frontend):
     frontend.clear()
     view.show_named("Home")
     kinds = [(t, d.get("method")) for t, d, _ in frontend]
-    # The scene's state first, then its batch; then the pose in words, state and message.
-    assert kinds == [("comm_msg", "update"), ("comm_msg", "custom")] * 2
+    # The batch, then the scene's state; then the pose in words, state and message.
+    assert kinds == [("comm_msg", "custom"), ("comm_msg", "update")] + [
+        ("comm_msg", "update"),
+        ("comm_msg", "custom"),
+    ]
     ((state, buffers),) = updates(frontend, "_scene")
     assert state["seq"] == custom(frontend)[0][0]["seq"]
     assert buffers == [c.data for c in view.scene.commands()]
-    # Nothing asks the kernel for the scene any more.
+    # Nothing asks the kernel for the scene any more; a view that missed a batch replays it.
     assert "model.send(" not in window._esm
+    assert 'model.on("change:_scene", onScene)' in window._esm
 
 
 def test_a_notebook_window_lays_out_beside_others():

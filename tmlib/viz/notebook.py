@@ -120,6 +120,39 @@ function speaker(region, first) {
   };
 }
 
+// The view's steps as performance marks ("tm-view:..."), for DevTools' timeline.
+function mark(name) {
+  try { performance.mark("tm-view:" + name); } catch (error) { /* an old browser */ }
+}
+
+// A view without meshcat's panel needs no panel entries: meshcat makes a dat.gui folder
+// and a checkbox for every scene node (most of the cost of a scene with a job's ink).
+// Nodes under the root made after this get a stand-in folder that builds nothing (marked
+// as one: each widget model may load this module anew, with stand-ins of its own).
+const NO_CONTROL = { min: () => NO_CONTROL, step: () => NO_CONTROL,
+  onChange: () => NO_CONTROL, updateDisplay: () => {} };
+const NO_FOLDER = { addFolder: () => NO_FOLDER, removeFolder: () => {}, remove: () => {},
+  add: () => NO_CONTROL, __folders: {}, tmNoFolder: true };
+const noFolder = (folder) => Boolean(folder && folder.tmNoFolder);
+function withoutPanelEntries(viewer) {
+  const root = viewer.scene_tree, Node = root.constructor, proto = Node.prototype;
+  if (!proto.__tmQuiet) {  // once per evaluated viewer script
+    const controls = proto.create_controls;
+    proto.create_controls = function () {
+      if (!noFolder(this.folder)) return controls.call(this);
+      this.vis_controller = NO_CONTROL;
+    };
+    proto.__tmQuiet = true;
+  }
+  root.add_child = function (object) {
+    const node = new Node(object, NO_FOLDER, this.on_update);
+    this.children[object.name] = node;
+    return node;
+  };
+  const removeFolder = root.folder.removeFolder.bind(root.folder);
+  root.folder.removeFolder = (folder) => (noFolder(folder) ? undefined : removeFolder(folder));
+}
+
 function asBytes(buffer) {
   if (buffer instanceof ArrayBuffer) return new Uint8Array(buffer);
   if (ArrayBuffer.isView(buffer)) {
@@ -189,7 +222,10 @@ function meshcat(model) {
       const bundle = await bundleModel(model);
       const source = new TextDecoder().decode(asBytes(bundle.get("source")));
       await idle();
-      return evaluate(source);
+      mark("evaluate");
+      const MeshCat = evaluate(source);
+      mark("evaluated");
+      return MeshCat;
     })();
     cache.set(key, loading);
     loading.catch(() => {
@@ -209,6 +245,7 @@ function sceneOf(model) {
 }
 
 function render({ model, el }) {
+  mark("render");
   styleOnce("tm-view-style", CSS);
   el.classList.add("tm-view-widget");
   if (!model.get("controls")) el.classList.add("tm-no-controls");
@@ -278,6 +315,8 @@ function render({ model, el }) {
       return;
     }
     viewer = made;
+    mark("viewer");
+    if (!model.get("controls")) withoutPanelEntries(viewer);
     note.remove();
     // The viewer sizes itself to the browser window: size it to its pane instead,
     // and only to a real size (a hidden tab, or one being laid out, measures 0 px:
@@ -290,12 +329,22 @@ function render({ model, el }) {
     viewer.set_3d_pane_size();
     observer = new ResizeObserver(() => viewer.set_3d_pane_size());
     observer.observe(canvas);
+    replay();
+    mark("scene");
+    for (const [seq, buffers] of waiting.splice(0)) apply(seq, buffers);
+  }
+
+  // The scene of the model's state, if it is newer than what the view holds: at the
+  // start, and if the view started after a batch's message but before its state.
+  function replay() {
     const scene = sceneOf(model);
+    if (scene.seq <= have) return;
     for (const buffer of scene.commands) viewer.handle_command_bytearray(asBytes(buffer));
     have = scene.seq;
     pane.dataset.seq = String(have);
-    for (const [seq, buffers] of waiting.splice(0)) apply(seq, buffers);
   }
+  const onScene = () => { if (viewer) replay(); };
+  model.on("change:_scene", onScene);
 
   const timer = setTimeout(() => fail(
     "meshcat's viewer did not arrive from the kernel within " + LOAD_TIMEOUT_MS / 1000 +
@@ -310,6 +359,7 @@ function render({ model, el }) {
     clearTimeout(timer);
     speech.stop();
     model.off("change:height", onHeight);
+    model.off("change:_scene", onScene);
     model.off("msg:custom", onMessage);
     if (viewer) {
       observer.disconnect();
@@ -410,8 +460,11 @@ class NotebookWindow(anywidget.AnyWidget):
     def send_commands(self, commands) -> None:
         """Send ``commands`` to every view of the widget (and keep the scene).
 
-        The scene goes into the widget's state first, so a view that renders
-        later starts from it; then the batch goes to the views already showing.
+        The batch goes to the views already showing first (it is what the
+        student waits for; the whole scene is larger, and on a busy machine every
+        message ahead of it delays it); then the scene goes into the widget's
+        state, so a view that renders later starts from it (and one that started
+        between the two catches up from it).
         """
         commands = list(commands)
         if not commands:
@@ -420,8 +473,8 @@ class NotebookWindow(anywidget.AnyWidget):
             for c in commands:
                 self.scene.apply(c)
             self._seq += 1
-            self._scene = {"seq": self._seq, "commands": [c.data for c in self.scene.commands()]}
             self.send({"type": "commands", "seq": self._seq}, buffers=[c.data for c in commands])
+            self._scene = {"seq": self._seq, "commands": [c.data for c in self.scene.commands()]}
 
     def describe(self, timeline) -> None:
         """Tell the view's text alternative what the arm does: ``timeline`` is
