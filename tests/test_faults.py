@@ -933,3 +933,16 @@ def test_a_split_move_carries_a_gripped_block_still_squeezed():
         assert len(ends) > 2 and list(arm.steps) == list(b) and agrees(arm, fake)
         assert all(end[5] - end[2] == b[5] - b[2] for end in ends)  # squeezed all the way
         assert arm.cart_disp(fresh=False)[5] == pytest.approx(0.0)  # still holding it
+
+
+def test_an_unreachable_pabs_is_refused_before_the_re_read_when_the_position_is_unknown():
+    # the target is past the grip's range wherever the arm is: no @READ is needed to know
+    with rig() as (arm, fake):
+        fake.fault(word="STEP", reply=b"")
+        with pytest.raises(ReplyTimeout):
+            arm.step([10, 0, 0, 0, 0, 0])
+        fake.idle()
+        n = len(fake.lines)
+        with pytest.raises(Unreachable, match="grip"):
+            arm.pabs(kinematics.named_pose_steps("Cal Pt--") + [0, 0, 0, 0, 0, -50])
+        assert fake.sent_since(n) == [] and not arm.position_known
