@@ -57,6 +57,9 @@ test-random: $(STAMP)
 # when their tests are in its selection. tmlib/drawing/planning.py alone has 1297 mutants:
 # at load 12-20 on the two shared cores mutmut got through 1.5-4 a minute (a survivor runs
 # test_drawing and test_limits whole, minutes each), so its first run takes 6-14 hours.
+# tmlib/kinematics.py (874 mutants): 71 min at load 11-17 with the selection cut to the tests
+# that call it directly (test_kinematics, test_limits, test_dh, test_numerical_ik, test_velocity);
+# the full selection adds test_drawing (114 s alone) to every survivor of cart_cmd.
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py
 mutate: $(STAMP)
