@@ -23,13 +23,22 @@ import pytest
 ROOT_DIR = Path(__file__).resolve().parents[2]
 NOTEBOOK = "06_draw.ipynb"
 PAD = (550, 425)  # the sketch canvas' own pixels: US letter at 50 px an inch
-VIEW_WITHIN_S = 2.0  # from a 3D view's cell showing its output to the arm in the view
+# From a 3D view's cell showing its output to the arm in the view (the issue's figure).
+# The first view's start, at load 17-19 before its scene built no panel entries: meshcat's
+# script evaluated 0.6-0.7 s, its viewer made 0.5 s, the scene 1.1-1.6 s, the first frame
+# 0.3 s: 2.5-3.6 s after its cell. After: 1.5 s at load 18, 0.95 s at load 12-19 (the
+# marks tm-view:* in the page's timeline say where the time goes).
+VIEW_WITHIN_S = 2.0
 # From the click on "draw it" to the first move in the view, and drawn on screen. The
 # issue's figure is 0.5 s. On a 2-core machine shared with the CPU burners and other work
 # (load 15-22), 13 runs measured the move in the view at median 0.23 s, worst 0.60 s, and
-# on screen at median 0.38 s, worst 0.83 s: 0.5 s has no margin there yet, so the bounds
-# are 1 s. Software WebGL that draws fewer frames than that a second must show the move
-# by the FRAMES_TO_SHOW-th frame the page draws after it came (the test prints all this).
+# on screen at median 0.38 s, worst 0.83 s. Of that, the kernel takes 30-80 ms from the
+# click to the batch (its lead-in now goes first, ahead of the buttons' updates and the
+# scene's state); the rest is the page. After that: 0.31 s in the view, 0.40 s on screen at
+# load 12-19, but 0.9 s and 1.5 s in a run at load 17-19 where the page drew under one frame
+# a second, so the bounds stay 1 s. Software WebGL that draws
+# fewer frames than that a second must show the move by the FRAMES_TO_SHOW-th frame the
+# page draws after it came (the test prints all this).
 FIRST_MOVE_WITHIN_S = 1.0
 FIRST_MOVE_ON_SCREEN_S = 1.0
 FRAMES_TO_SHOW = 3  # the first may still show the pose the arm leaves, the next has moved
