@@ -581,7 +581,13 @@ def test_close_is_quiet_even_at_the_top_speed():
     sim = fast(pen=False, seed=1, pose="Home")
     talk(sim, "@STEP 240,0,0,0,0,0,742")
     assert talk(sim, "@CLOSE 245") == ["1"]
-    assert len(sim.last_audio) > 0 and rms(sim.last_audio) < 0.007  # the bang-bang threshold
+    audio = sim.last_audio
+    assert len(audio) > 0 and rms(audio) < 0.007  # the bang-bang threshold
+    # and no instability's 1200 Hz spike: about 70 times the band's median with it, 2 without
+    spectrum = np.abs(np.fft.rfft(audio))
+    f = np.fft.rfftfreq(len(audio), 1 / SAMPLE_RATE)
+    spike = spectrum[(f > 1195) & (f < 1205)].max() / np.median(spectrum[(f > 1000) & (f < 1400)])
+    assert spike < 10
 
 
 def test_a_key_other_than_stop_does_not_end_a_move():
@@ -617,7 +623,7 @@ def test_an_unknown_key_is_refused_naming_every_key():
 def test_a_jog_is_instantaneous_and_silent_and_needs_set():
     fw = Firmware(World(pen=False))
     message = "the joint keys work only after @SET has handed over control"
-    with pytest.raises(RuntimeError, match=re.escape(message)):
+    with pytest.raises(RuntimeError, match=f"^{re.escape(message)}$"):
         fw.jog(0, 1, now=0.0)
     fw.receive(b"@SET\r", now=0.0)
     fw.advance(1.0)
@@ -719,3 +725,14 @@ def test_advancing_to_next_event_runs_that_event():
     assert fw.registers[0] == 10
     first = fw.next_event()
     assert first == pytest.approx(end + CHAR) and fw.take_output(first) == b"1"
+
+
+def test_delay_adds_its_milliseconds_to_each_reply_character():
+    """@DELAY 10: 10 ms more per character, its own reply's too: after its 10 characters in,
+    20 out (2 of DELAY, 18 of READ, whose line is in by then) (the spacing test above only
+    looks at the characters that came)."""
+    fw = Firmware(World())
+    fw.receive(b"@DELAY 10\r@READ\r", now=0.0)
+    fw.advance(1.0)
+    assert fw.take_output(1.0) == b"1\r1\r0,0,0,0,0,0,254\r"
+    assert fw.quiet_time() == pytest.approx(10 * CHAR + 20 * (CHAR + 0.010))
