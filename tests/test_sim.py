@@ -736,3 +736,11 @@ def test_delay_adds_its_milliseconds_to_each_reply_character():
     fw.advance(1.0)
     assert fw.take_output(1.0) == b"1\r1\r0,0,0,0,0,0,254\r"
     assert fw.quiet_time() == pytest.approx(10 * CHAR + 20 * (CHAR + 0.010))
+
+
+def test_a_stored_program_runs_at_the_top_speed_with_lost_steps_on():
+    """A program step at SP 245 draws lost steps for its move like an @STEP does."""
+    sim = fast(pen=False, seed=2)
+    talk(sim, protocol.qwrite_cmd(0, protocol.pack_step(245, [800, -800, 0, 0, 0, 0]))[:-1])
+    assert talk(sim, "@RUN") == ["1"] and sim.registers == [800, -800, 0, 0, 0, 0]
+    assert sim.world.last_lost.any()  # 2 % of 1600 half-steps at SP 245
