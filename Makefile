@@ -60,8 +60,11 @@ test-random: $(STAMP)
 # tmlib/kinematics.py (874 mutants): 71 min at load 11-17 with the selection cut to the tests
 # that call it directly (test_kinematics, test_limits, test_dh, test_numerical_ik, test_velocity);
 # the full selection adds test_drawing (114 s alone) to every survivor of cart_cmd.
+# tmlib/protocol.py (423 mutants) took 15 min and tmlib/sim/firmware.py (685) 53 min at load
+# 11-20 (two of its mutants loop forever and wait out mutmut's CPU limit).
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
-	tmlib/kinematics.py tmlib/drawing/planning.py
+	tmlib/kinematics.py tmlib/drawing/planning.py \
+	tmlib/protocol.py tmlib/sim/firmware.py
 mutate: $(STAMP)
 	for module in $(MUTATE_MODULES); do \
 	  name=$$(echo $${module%.py} | tr / .); \
