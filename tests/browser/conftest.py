@@ -247,6 +247,35 @@ def wait_for_webgl(page, locator, timeout=30_000):
     return canvas
 
 
+def write_notebook(path: Path, cells, hide_sources: bool = False) -> None:
+    """Write at ``path`` a notebook of code cells with sources ``cells``, not yet run,
+    for the ``python3`` kernel; ``hide_sources`` collapses each cell's code, as a course
+    page shows only its widgets (Tab then goes from widget to widget, not into an editor)."""
+    hidden = {"jupyter": {"source_hidden": True}} if hide_sources else {}
+    cell = {"cell_type": "code", "execution_count": None, "metadata": hidden, "outputs": []}
+    kernel = {"display_name": "Python 3", "language": "python", "name": "python3"}
+    path.write_text(
+        json.dumps(
+            {
+                "cells": [{**cell, "id": f"c{k}", "source": s} for k, s in enumerate(cells)],
+                "metadata": {"kernelspec": kernel},
+                "nbformat": 4,
+                "nbformat_minor": 5,
+            }
+        )
+    )
+
+
+def wait_for_names(page) -> None:
+    """Wait until the widgets' buttons have their accessible names (given in the browser)."""
+    page.wait_for_function(
+        """() => {
+          const all = [...document.querySelectorAll('[data-tm="a11y"]')];
+          return all.length > 0 && all.every((n) => Number(n.dataset.named) > 0);
+        }"""
+    )
+
+
 # --- JupyterLab --------------------------------------------------------------------
 
 
@@ -576,6 +605,8 @@ def tools():
         wait_for_webgl=wait_for_webgl,
         drag=drag,
         new_page=new_page,
+        write_notebook=write_notebook,
+        wait_for_names=wait_for_names,
     )
 
 

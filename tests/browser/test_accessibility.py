@@ -92,47 +92,15 @@ pad
 PENDANT = "pendant = TeachPendant(arm, pad.view)\npendant"
 
 
-def notebook(path: Path, cells):
-    path.write_text(
-        json.dumps(
-            {
-                "cells": [
-                    {
-                        "cell_type": "code",
-                        "execution_count": None,
-                        "id": f"c{k}",
-                        "metadata": {},
-                        "outputs": [],
-                        "source": source,
-                    }
-                    for k, source in enumerate(cells)
-                ],
-                "metadata": {
-                    "kernelspec": {
-                        "display_name": "Python 3",
-                        "language": "python",
-                        "name": "python3",
-                    }
-                },
-                "nbformat": 4,
-                "nbformat_minor": 5,
-            }
-        )
-    )
-
-
 def test_the_widgets_in_jupyterlab(page, lab, axe, tools, shots):
-    notebook(lab.root / "widgets.ipynb", [WIDGETS, PENDANT])
+    tools.write_notebook(lab.root / "widgets.ipynb", [WIDGETS, PENDANT])
     lab.open(page, "widgets.ipynb")
     assert lab.run_all(page) == []
     outputs = page.locator(".jp-Cell-outputArea")
     page.locator('[data-tm="sketch-canvas"]').wait_for()
     page.locator(".tm-jog-B-plus").wait_for()
     tools.wait_for_webgl(page, outputs.first)
-    page.wait_for_function(  # the buttons get their names in the browser
-        "() => [...document.querySelectorAll('[data-tm=\"a11y\"]')]"
-        ".every((n) => Number(n.dataset.named) > 0)"
-    )
+    tools.wait_for_names(page)
     shots(page, "widgets")
     # meshcat's own panel is in each view, and hidden there.
     panels = outputs.locator(MESHCAT_PANEL)

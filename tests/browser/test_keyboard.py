@@ -14,9 +14,7 @@ from one cell's widgets to the next, not into a code editor.
 
 from __future__ import annotations
 
-import json
 import re
-from pathlib import Path
 
 import numpy as np
 
@@ -34,47 +32,12 @@ SAY_POSE = "__import__('tmlib.viz.describe').viz.describe.pose_text(pad.view.pos
 JOINTS = {"B": "base", "S": "shoulder", "E": "elbow", "P": "pitch", "R": "roll", "G": "grip"}
 
 
-def write_notebook(path: Path, cells) -> None:
-    path.write_text(
-        json.dumps(
-            {
-                "cells": [
-                    {
-                        "cell_type": "code",
-                        "execution_count": None,
-                        "id": f"c{k}",
-                        "metadata": {"jupyter": {"source_hidden": True}},
-                        "outputs": [],
-                        "source": source,
-                    }
-                    for k, source in enumerate(cells)
-                ],
-                "metadata": {
-                    "kernelspec": {
-                        "display_name": "Python 3",
-                        "language": "python",
-                        "name": "python3",
-                    }
-                },
-                "nbformat": 4,
-                "nbformat_minor": 5,
-            }
-        )
-    )
-
-
 def open_widgets(page, lab, tools, cells):
-    write_notebook(lab.root / "keys.ipynb", cells)
+    tools.write_notebook(lab.root / "keys.ipynb", cells, hide_sources=True)
     lab.open(page, "keys.ipynb")
     assert lab.run_all(page) == []
     page.locator('[data-tm="sketch-canvas"]').wait_for()
-    # The buttons are named in the browser: wait for every box's names.
-    page.wait_for_function(
-        """() => {
-          const all = [...document.querySelectorAll('[data-tm="a11y"]')];
-          return all.length > 0 && all.every((n) => Number(n.dataset.named) > 0);
-        }"""
-    )
+    tools.wait_for_names(page)
     tools.wait_for_webgl(page, page.locator(".jp-Cell-outputArea").first)
 
 
