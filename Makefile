@@ -62,9 +62,13 @@ test-random: $(STAMP)
 # the full selection adds test_drawing (114 s alone) to every survivor of cart_cmd.
 # tmlib/protocol.py (423 mutants) took 15 min and tmlib/sim/firmware.py (685) 53 min at load
 # 11-20 (two of its mutants loop forever and wait out mutmut's CPU limit).
+# tmlib/course/check.py: 720 mutants, 34 min for a first run at load 15-26 (its tests in this
+# process, an in-process IPython kernel included; grade.py is not in the list: its kernel tests
+# take 20 min a run).
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py \
-	tmlib/protocol.py tmlib/sim/firmware.py
+	tmlib/protocol.py tmlib/sim/firmware.py \
+	tmlib/course/check.py
 mutate: $(STAMP)
 	for module in $(MUTATE_MODULES); do \
 	  name=$$(echo $${module%.py} | tr / .); \
