@@ -14,8 +14,8 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from graded import by_id, cell_with
 
+from tests.graded import by_id, cell_with
 from tmlib import arm, joints, kinematics
 from tmlib.course import autograder, classroom, cli, grade, notebook, variants
 
