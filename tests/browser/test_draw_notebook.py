@@ -3,10 +3,9 @@ cells run; each 3D view shows the arm within 2 s of its cell, while later cells
 are still queued; the views keep a real size when the tab is hidden and shown
 again and when the window is 1024 px wide, and no button label is cut; a stroke
 drawn with the mouse on the sketch pad moves the 3D arm; a teach-pendant key
-jogs the (simulated) arm; "draw it" puts the first move on screen within 1 s
-(the issue asks 0.5 s: see FIRST_MOVE_WITHIN_S) and animates it; STOP stops a
-running "draw it" job, and the pendant's readout shows where; "resume" after
-"clear" draws nothing.
+jogs the (simulated) arm; "draw it" puts the first move on screen within 0.5 s
+and animates it; STOP stops a running "draw it" job, and the pendant's readout
+shows where; "resume" after "clear" draws nothing.
 
 The notebook runs once for the module (Run > Run All Cells); the tests share it
 and each checks what changed from where the last one left off.
@@ -26,21 +25,20 @@ PAD = (550, 425)  # the sketch canvas' own pixels: US letter at 50 px an inch
 # From a 3D view's cell showing its output to the arm in the view (the issue's figure).
 # The first view's start, at load 17-19 before its scene built no panel entries: meshcat's
 # script evaluated 0.6-0.7 s, its viewer made 0.5 s, the scene 1.1-1.6 s, the first frame
-# 0.3 s: 2.5-3.6 s after its cell. After: 1.5 s at load 18, 0.95 s at load 12-19 (the
-# marks tm-view:* in the page's timeline say where the time goes).
+# 0.3 s: 2.5-3.6 s after its cell. After: 1.5 s at load 18, 0.95 s at load 12-19, and
+# 0.37-0.50 s under the burners alone (the marks tm-view:* in the page's timeline say
+# where the time goes).
 VIEW_WITHIN_S = 2.0
-# From the click on "draw it" to the first move in the view, and drawn on screen. The
-# issue's figure is 0.5 s. On a 2-core machine shared with the CPU burners and other work
-# (load 15-22), 13 runs measured the move in the view at median 0.23 s, worst 0.60 s, and
-# on screen at median 0.38 s, worst 0.83 s. Of that, the kernel takes 30-80 ms from the
-# click to the batch (its lead-in now goes first, ahead of the buttons' updates and the
-# scene's state); the rest is the page. After that: 0.31 s in the view, 0.40 s on screen at
-# load 12-19, but 0.9 s and 1.5 s in a run at load 17-19 where the page drew under one frame
-# a second, so the bounds stay 1 s. Software WebGL that draws
-# fewer frames than that a second must show the move by the FRAMES_TO_SHOW-th frame the
-# page draws after it came (the test prints all this).
-FIRST_MOVE_WITHIN_S = 1.0
-FIRST_MOVE_ON_SCREEN_S = 1.0
+# From the click on "draw it" to the first move in the view, and drawn on screen: the
+# issue's 0.5 s. The kernel takes 30-80 ms from the click to the batch (the lead-in goes
+# first, ahead of the buttons' updates and the scene's state); the rest is the page. Under
+# the CPU burners alone (load 3.7-5.5, 3 runs): 0.07-0.14 s in the view, 0.14-0.23 s on
+# screen. With six more people's work on the 2 cores (load 12-19): 0.31 s and 0.40 s, and
+# one run at load 17-19, where the page drew under one frame a second, 0.9 s and 1.5 s.
+# Software WebGL that draws fewer frames than that a second must show the move by the
+# FRAMES_TO_SHOW-th frame the page draws after it came (the test prints all this).
+FIRST_MOVE_WITHIN_S = 0.5
+FIRST_MOVE_ON_SCREEN_S = 0.5
 FRAMES_TO_SHOW = 3  # the first may still show the pose the arm leaves, the next has moved
 MIN_VIEW_WIDTH = 280  # CSS px (tmlib.viz.notebook.MIN_WIDTH_PX)
 
