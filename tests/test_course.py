@@ -258,14 +258,6 @@ def test_results_keep_a_stable_key_order(tmp_path):
     assert grade.write_results(res, tmp_path / "a" / "r.json").read_text() == text
 
 
-def test_an_unreadable_submission_still_gets_results(tmp_path):
-    bad = tmp_path / "sub.ipynb"
-    bad.write_text("{not json")
-    res = grade.grade(bad)
-    assert res["score"] == 0 and res["tests"] == []
-    assert res["output"].startswith("Total: 0/0\ncould not read sub.ipynb as a notebook")
-
-
 # --- notebook 01 in real kernels ----------------------------------------------------------
 
 

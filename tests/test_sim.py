@@ -191,15 +191,19 @@ def test_read_timing_is_the_wire_time_of_its_characters():
     assert times[-1] == pytest.approx((6 + 2 + 16) * CHAR)
 
 
+def _replies_just_after(fw, line, done):
+    """Send ``line`` at 0 s: no reply a microsecond before ``done``, its ``1`` just after."""
+    fw.receive(line, now=0.0)
+    fw.advance(done - 1e-6)
+    assert fw.take_output(done - 1e-6) == b""
+    fw.advance(done + 2 * CHAR)
+    assert fw.take_output(done + 2 * CHAR) == b"1\r"
+
+
 def test_step_replies_when_the_move_is_done():
     fw = Firmware(World(pen=False))
     line = b"@STEP 190,-300,120,0,0,0,0\r"
-    fw.receive(line, now=0.0)
-    expected = len(line) * CHAR + 300 * protocol.step_period(190) + CHAR
-    fw.advance(expected - 1e-6)
-    assert fw.take_output(expected - 1e-6) == b""
-    fw.advance(expected + 2 * CHAR)
-    assert fw.take_output(expected + 2 * CHAR) == b"1\r"
+    _replies_just_after(fw, line, len(line) * CHAR + 300 * protocol.step_period(190) + CHAR)
     assert fw._tx == type(fw._tx)()  # nothing else
 
 
@@ -568,12 +572,8 @@ def test_close_runs_at_the_speed_it_is_given():
     world = World(start=[0, 0, 0, 0, 0, 371], pen=False)  # 1 in open: 371 half-steps to shut
     fw = Firmware(world)
     line = b"@CLOSE 100\r"
-    fw.receive(line, now=0.0)
-    done = len(line) * CHAR + 371 * protocol.close_period(100) + CHAR
-    fw.advance(done - 1e-6)
-    assert fw.take_output(done - 1e-6) == b""
-    fw.advance(done + 2 * CHAR)
-    assert fw.take_output(done + 2 * CHAR) == b"1\r" and fw.registers[5] == -371
+    _replies_just_after(fw, line, len(line) * CHAR + 371 * protocol.close_period(100) + CHAR)
+    assert fw.registers[5] == -371
 
 
 def test_close_is_quiet_even_at_the_top_speed():
