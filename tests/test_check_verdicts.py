@@ -562,10 +562,21 @@ def test_which_cells_define_a_name_at_their_top_level(source, defined):
 @pytest.fixture
 def shell(tmp_path, monkeypatch):
     """An in-process IPython kernel's shell, as a notebook's (``__session__`` is its path)."""
+    import comm
+
+    # Importing ipykernel's kernel makes it the process's comm manager (comm.create_comm and
+    # comm.get_comm_manager) for good: the kernel's while it runs, the earlier ones back
+    # afterwards, or the widgets of later tests open their comms with one manager and close
+    # them with another.
+    monkeypatch.setattr(comm, "create_comm", comm.create_comm)
+    monkeypatch.setattr(comm, "get_comm_manager", comm.get_comm_manager)
+    from ipykernel import ipkernel
     from ipykernel.inprocess.ipkernel import InProcessInteractiveShell
     from ipykernel.inprocess.manager import InProcessKernelManager
     from IPython.core.interactiveshell import InteractiveShell
 
+    monkeypatch.setattr(comm, "create_comm", ipkernel._create_comm)
+    monkeypatch.setattr(comm, "get_comm_manager", ipkernel._get_comm_manager)
     km = InProcessKernelManager()
     km.start_kernel()
     sh = km.kernel.shell
