@@ -92,7 +92,8 @@ def test_the_student_sees_their_numbers_in_the_text_and_their_numbers_cell(cours
     numbers = _numbers_in(nb)
     index, _ = notebook.numbers_cell(nb)
     assert "draw.integers" not in nb.cells[index].source  # the recipe stays in the key
-    assert f"the elbow motor is about to turn by {numbers.elbow_move} half-steps" in "\n".join(
+    quoted = f'<span title="numbers.elbow_move">{numbers.elbow_move}</span> half-steps'
+    assert f"the elbow motor is about to turn by {quoted}" in "\n".join(
         c.source for c in nb.cells if c.cell_type == "markdown"
     ).lower().replace("\n", " ")
     drawn = notebook.numbers_of(
@@ -110,11 +111,29 @@ def test_a_release_without_a_roster_is_the_plain_one_with_todays_numbers(tmp_pat
     assert nb.cells[index].source == instructor.cells[index].source  # the defaults, as written
     assert _numbers_in(nb).elbow_move == 200
     text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
-    assert "turn by 200 half-steps" in text and "{numbers." not in text
+    assert 'turn by <span title="numbers.elbow_move">200</span> half-steps' in text
     assert notebook.numbers_of(instructor).base_steps == 1000
     for_nbgrader = notebook.nbgrader_source(instructor)  # nbgrader's release: the defaults too
     text = "\n".join(c.source for c in for_nbgrader.cells if c.cell_type == "markdown")
-    assert "turn by 200 half-steps" in text and "{numbers." not in text
+    assert 'turn by <span title="numbers.elbow_move">200</span> half-steps' in text
+
+
+@pytest.mark.parametrize("path", [NB01, NB02], ids=["01", "02"])
+def test_the_instructors_notebook_quotes_its_default_numbers(path):
+    """The notebook students open in the lab reads right as it is: a number its text quotes
+    is the numbers cell's default (change one and the text must follow)."""
+    nb = nbformat.read(path, as_version=4)
+    defaults = notebook.numbers_of(nb)
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            assert notebook.fill_numbers(cell.source, defaults) == cell.source
+
+
+def test_a_quoted_number_the_numbers_cell_lacks_is_refused():
+    with pytest.raises(ValueError, match=r"numbers\.elbow names no number .*\(elbow_move\)"):
+        notebook.fill_numbers(
+            'by <span title="numbers.elbow">200</span>', variants.Numbers({"elbow_move": 200})
+        )
 
 
 @pytest.mark.parametrize("path", [NB01, NB02], ids=["01", "02"])

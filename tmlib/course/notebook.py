@@ -32,12 +32,13 @@ exercises' points, and a check cell's source is shown collapsed
 notebook as nbgrader's ``source/`` folder wants it.
 
 A notebook may have one numbers cell, ``numbers = check.numbers(...)``
-(``tmlib.course.variants``): the numbers its exercises work with. The release
-fills each ``{numbers.NAME}`` of its Markdown cells with the default; a
-per-student release (``release(..., roster=..., secret=...)``) rewrites the
-numbers cell with that student's values, literally, and fills the Markdown
-with them. The key keeps the numbers cell as written (its recipe), so that the
-grader draws each student's numbers itself.
+(``tmlib.course.variants``): the numbers its exercises work with. Its Markdown
+quotes a number as ``<span title="numbers.NAME">200</span>``: the instructor's
+notebook says the default, and a per-student release (``release(...,
+roster=..., secret=...)``) rewrites the numbers cell with that student's
+values, literally, and the quoted numbers with them. The key keeps the
+numbers cell as written (its recipe), so that the grader draws each
+student's numbers itself.
 
 >>> import nbformat
 >>> nb = nbformat.v4.new_notebook(cells=[
@@ -343,15 +344,19 @@ def run_numbers(source: str, name: str, context: str, student_seed: int | None):
     return found
 
 
-_PLACEHOLDER = re.compile(r"\{(\w+)\.(\w+)\}")
+# A number the Markdown quotes: <span title="numbers.NAME">200</span>. The instructor's
+# notebook reads right as it is (the default, its name on hover); a release rewrites the value.
+_QUOTED = re.compile(r'<span title="(\w+)\.(\w+)">([^<]*)</span>')
 
 
 def fill_numbers(text: str, numbers, name: str = "numbers") -> str:
-    """``text`` with every ``{numbers.NAME}`` replaced by that number.
+    """``text`` with the number inside every ``<span title="numbers.NAME">…</span>``
+    replaced by that number.
 
     >>> from tmlib.course.variants import Numbers
-    >>> fill_numbers("turn by {numbers.move} half-steps, not {other.move}", Numbers({"move": 200}))
-    'turn by 200 half-steps, not {other.move}'
+    >>> fill_numbers('turn by <span title="numbers.move">200</span> half-steps',
+    ...              Numbers({"move": 273}))
+    'turn by <span title="numbers.move">273</span> half-steps'
     """
 
     def value(m):
@@ -359,11 +364,13 @@ def fill_numbers(text: str, numbers, name: str = "numbers") -> str:
             return m[0]
         values = dict(numbers.items())
         if m[2] not in values:
-            raise ValueError(f"{m[0]} names no number of the numbers cell ({', '.join(values)})")
+            raise ValueError(
+                f"{m[1]}.{m[2]} names no number of the numbers cell ({', '.join(values)})"
+            )
         v = values[m[2]]
-        return f"{v:g}" if isinstance(v, float) else str(v)
+        return f'<span title="{m[1]}.{m[2]}">{f"{v:g}" if isinstance(v, float) else v}</span>'
 
-    return _PLACEHOLDER.sub(value, text)
+    return _QUOTED.sub(value, text)
 
 
 def _literal_numbers(source: str, name: str, numbers) -> str:
@@ -479,7 +486,7 @@ def nbgrader_source(nb):
 
     The cells carry nbgrader's metadata; the hidden checks are marked with
     nbgrader's ``### BEGIN HIDDEN TESTS`` so that its release strips them; the
-    Markdown's ``{numbers.NAME}`` say the default numbers; and each check cell
+    numbers its Markdown quotes are the defaults; and each check cell
     ends with the value of its exercises' scores, which is what nbgrader's
     ``autograde`` reads (a grade cell without a value would score full marks
     whenever it does not raise).
