@@ -35,9 +35,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# Each pytest run ends with its 15 slowest steps: where a slower CI run spent its time.
 test: lint
-	$(BIN)/python -m pytest tmlib tests README.md --ignore=tests/browser
-	$(BIN)/python -m pytest tests/browser
+	$(BIN)/python -m pytest --durations=15 tmlib tests README.md --ignore=tests/browser
+	$(BIN)/python -m pytest --durations=15 tests/browser
 	@# nbval three times, each in another numeric environment: the same saved outputs must
 	@# pass with another BLAS kernel and with numpy's SIMD narrowed to SSE4.2, as on other CPUs
 	for numeric in "" $(NUMERIC_ENVS); do \
