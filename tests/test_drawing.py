@@ -873,17 +873,20 @@ def test_the_bow_floor_follows_the_sagitta_of_a_swing_round_the_base():
 
 
 @pytest.mark.parametrize(
-    "args, error, message",
+    "args, kwargs, error, message",
     [
-        (((6, 0, 0), (7, 0)), ValueError, "are \\(x, y\\) points on the paper"),
-        (((6, 0), (7, math.nan)), ValueError, "are \\(x, y\\) points on the paper"),
-        (((6, 0), (7, 0), 0.0), ValueError, "tolerance must be a positive number"),
-        (((6, 0), (15, 0)), Unreachable, "point 1 at \\(15, 0\\) in cannot be drawn"),
+        (((6, 0, 0), (7, 0)), {}, ValueError, "are \\(x, y\\) points on the paper"),
+        (((6, 0), (7, math.nan)), {}, ValueError, "are \\(x, y\\) points on the paper"),
+        (((6, 0), (7, 0), 0.0), {}, ValueError, "tolerance must be a positive number"),
+        (((6, 0), (7, 0)), {"step": 0}, ValueError, "step must be a positive number .* got 0$"),
+        (((6, 0), (15, 0)), {}, Unreachable, "point 1 at \\(15, 0\\) in cannot be drawn"),
+        # both ends reachable, the line between them through the arm's body
+        (((1, -3), (1, 3)), {}, Unreachable, "on the line from point 0 to 1, at \\(1, -1.28\\) in"),
     ],
 )
-def test_bow_floor_refuses_what_it_cannot_measure(args, error, message):
+def test_bow_floor_refuses_what_it_cannot_measure(args, kwargs, error, message):
     with pytest.raises(error, match=message):
-        bow_floor(*args)
+        bow_floor(*args, **kwargs)
 
 
 def test_plan_starts_and_parks_where_it_is_told():

@@ -669,6 +669,19 @@ def plan_drawing(
 # --- plotting -------------------------------------------------------------------------
 
 
+# How plot_plan's figure looks, apart from what it shows: the tests check what it shows, its
+# sizes and greys are taste. The pen's path is solid, not the course style's dash cycle.
+_PLOT_SIZE = (6, 5)
+_PLOT_STYLE = {
+    "sheet": {"color": "0.7", "lw": 1, "ls": "-"},
+    "base": {"color": "0.85"},
+    "pen": {"color": "k", "lw": 1.5, "ls": "-"},
+    "travel": {"color": "C0", "lw": 0.8, "ls": "--"},
+    "waypoint": {"marker": "o", "ls": "", "color": "C1", "ms": 2.5},
+    "dot": {"marker": "o", "ls": "", "color": "k", "ms": 4},
+}
+
+
 def plot_plan(plan: Plan, ax=None, sheet=LETTER):
     """Plot a plan on the table as seen from behind the arm. Returns the axes.
 
@@ -688,23 +701,23 @@ def plot_plan(plan: Plan, ax=None, sheet=LETTER):
     import matplotlib.pyplot as plt
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 5))
+        _, ax = plt.subplots(figsize=_PLOT_SIZE)
     if sheet is not None:
         c = np.vstack([sheet.corners(), sheet.corners()[:1]])
-        ax.plot(c[:, 1], c[:, 0], color="0.7", lw=1, ls="-")
-    ax.add_patch(plt.Circle((0, 0), arm.BODY_RADIUS, color="0.85"))
+        ax.plot(c[:, 1], c[:, 0], **_PLOT_STYLE["sheet"])
+    ax.add_patch(plt.Circle((0, 0), arm.BODY_RADIUS, **_PLOT_STYLE["base"]))
     trace = plan.trace()
     for move, pts in zip(plan.moves, trace, strict=True):
         if move.pen_down:
-            ax.plot(pts[:, 1], pts[:, 0], color="k", lw=1.5, ls="-")  # (not the cycle's dashes)
+            ax.plot(pts[:, 1], pts[:, 0], **_PLOT_STYLE["pen"])
         elif move.kind == "travel":
-            ax.plot(pts[:, 1], pts[:, 0], color="C0", lw=0.8, ls="--")
+            ax.plot(pts[:, 1], pts[:, 0], **_PLOT_STYLE["travel"])
     down = np.array([pts[-1] for m, pts in zip(plan.moves, trace, strict=True) if m.pen_down])
     if len(down):
-        ax.plot(down[:, 1], down[:, 0], "o", color="C1", ms=2.5)
+        ax.plot(down[:, 1], down[:, 0], **_PLOT_STYLE["waypoint"])
     dots = np.array([s[0] for s in plan.strokes if len(s) == 1])
     if len(dots):
-        ax.plot(dots[:, 1], dots[:, 0], "o", color="k", ms=4)
+        ax.plot(dots[:, 1], dots[:, 0], **_PLOT_STYLE["dot"])
     ax.set_aspect("equal")
     ax.invert_xaxis()
     ax.set_xlabel("y (in)")
