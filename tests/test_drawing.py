@@ -872,6 +872,54 @@ def test_the_bow_floor_follows_the_sagitta_of_a_swing_round_the_base():
     assert 1.5 <= fine / coarse <= 2.5
 
 
+def _greedy_cut(a, b, tolerance, step, samples=41):
+    """bow_floor worked out another way: from each cut, the longest piece whose move (joint
+    angles interpolated, ``samples`` points) stays within 2 tolerance of its own chord. Greedy
+    is the fewest here because a shorter piece from the same start bows less."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = math.ceil(np.linalg.norm(b - a) / step)
+    poses = np.zeros((n + 1, 6))
+    poses[:, :2] = a + np.linspace(0, 1, n + 1)[:, None] * (b - a)
+    poses[:, 3] = -np.pi / 2
+    q = kinematics.inverse(poses)
+
+    def bow(i, j):
+        pen = kinematics.forward(q[i] + np.linspace(0, 1, samples)[:, None] * (q[j] - q[i]))
+        d = pen[:, :3] - pen[0, :3]
+        chord = d[-1] / np.linalg.norm(d[-1])
+        along = np.clip(d @ chord, 0, np.linalg.norm(d[-1]))
+        return np.linalg.norm(d - along[:, None] * chord, axis=1).max()
+
+    cut, pieces = 0, 0
+    while cut < n:
+        end = cut + 1
+        while end < n and bow(cut, end + 1) <= 2 * tolerance:
+            end += 1
+        cut, pieces = end, pieces + 1
+    return pieces
+
+
+@pytest.mark.parametrize(
+    "a, b, tolerance",
+    [
+        ((5.5, -2), (5.5, 2), 0.01),  # across the arm
+        ((5.5, 0), (9.5, 0), 0.01),  # straight out
+        ((4, -3), (9, 2), 0.01),  # slanted
+        ((6, -3), (6, 3), 0.02),
+        ((3, -1), (10, 1), 0.005),
+        # 1.1 in: one piece bows 0.022 in (> 2 tolerance), the line one step shorter 0.0197
+        ((7, -0.55), (7, 0.55), 0.01),
+    ],
+)
+def test_the_bow_floor_is_the_fewest_pieces_an_independent_cut_finds(a, b, tolerance):
+    assert bow_floor(a, b, tolerance, step=0.05) == _greedy_cut(a, b, tolerance, 0.05)
+
+
+def test_the_bow_floor_of_a_line_one_step_past_a_piece_is_one_more():
+    assert bow_floor((7, -0.55), (7, 0.5), step=0.05) == 1  # 1.05 in, 21 steps: one piece
+    assert bow_floor((7, -0.55), (7, 0.55), step=0.05) == 2  # 1.1 in, 22 steps: two
+
+
 @pytest.mark.parametrize(
     "args, kwargs, error, message",
     [
@@ -882,6 +930,8 @@ def test_the_bow_floor_follows_the_sagitta_of_a_swing_round_the_base():
         (((6, 0), (15, 0)), {}, Unreachable, "point 1 at \\(15, 0\\) in cannot be drawn"),
         # both ends reachable, the line between them through the arm's body
         (((1, -3), (1, 3)), {}, Unreachable, "on the line from point 0 to 1, at \\(1, -1.28\\) in"),
+        # a tolerance no move of one step can keep
+        (((5, -2), (5, 2), 1e-5), {"step": 0.5}, ValueError, "no cut of the line into pieces 0.5"),
     ],
 )
 def test_bow_floor_refuses_what_it_cannot_measure(args, kwargs, error, message):
