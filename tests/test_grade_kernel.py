@@ -25,7 +25,10 @@ import pytest
 from tmlib.course import grade, notebook
 
 NAME = "hw.ipynb"
-CELL_LIMIT = 5  # seconds: against cells that sleep 600 s; tiny cells take well under 1 s
+# Seconds, against cells that sleep 600 s. The import cells take 0.4 s on a quiet machine and
+# 2-3 s under mutation testing (the kernel compiles mutmut's copy of tmlib, 1 MB for check.py):
+# a limit they could reach would fail the run, so it is well above that.
+CELL_LIMIT = 10
 
 
 def code(source: str, cell_id: str):
@@ -152,7 +155,7 @@ STUDENT = {
 
 @pytest.fixture(scope="module")
 def keyed(tmp_path_factory):
-    """The student's notebook graded with the key, in the sandbox, with a 5 s cell limit."""
+    """The student's notebook graded with the key, in the sandbox, with a short cell limit."""
     assert grade.sandbox_problem() is None  # graded in the sandbox, not without one
     tmp = tmp_path_factory.mktemp("keyed")
     key = notebook.make_key(INSTRUCTOR, NAME)
@@ -203,7 +206,7 @@ def test_a_question_past_the_cell_limit_is_stopped_and_the_next_exercise_graded(
     t = by_id(res)["1.6"]
     assert t["score"] == 0
     assert "stopped at the time limit" in t["output"]
-    assert re.search(r"slow ran past \d s", t["output"]), t["output"]
+    assert re.search(r"slow ran past \d+ s", t["output"]), t["output"]
     assert by_id(res)["1.7"]["score"] == 2.0  # the kernel was interrupted and goes on
 
 
@@ -267,11 +270,13 @@ def test_a_kernel_that_ignores_the_interrupt_is_killed_at_the_total_limit(tmp_pa
     """The cell's limit interrupts it, the kernel ignores that, the total's watchdog kills it."""
     instructor = nbformat.v4.new_notebook(
         cells=[
-            code("from tmlib.course import check", "imp"),
-            code(f"def one():\n{solution('    return 1')}", "a1"),
+            code(
+                f"from tmlib.course import check\n\n\ndef one():\n{solution('    return 1')}", "a1"
+            ),
             check_cell("6.1", 1, 'ex.equal(ex.ask("one"), 1, msg="one()")', "c1"),
         ]
     )
+    # it imports nothing of tmlib, so the total's 3 s are all the stubborn cell's
     stubborn = (
         "import signal\nimport time\n\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"
         "time.sleep(600)\n\n\ndef one():\n    return 1"
@@ -279,7 +284,7 @@ def test_a_kernel_that_ignores_the_interrupt_is_killed_at_the_total_limit(tmp_pa
     path = submit(instructor, {"a1": stubborn}, tmp_path)
     key = notebook.make_key(instructor, NAME)
     res = grade.grade_with_key(path, key, cell_timeout=60, total_timeout=3)
-    stopped = "the kernel was stopped at the total time limit of 3 s, in cell 2 ('import signal')"
+    stopped = "the kernel was stopped at the total time limit of 3 s, in cell 1 ('import signal')"
     assert res["tests"][0]["score"] == 0
     assert res["tests"][0]["output"] == f"not run: {stopped}."
     assert res["output"] == f"Total: 0/1\nThe run stopped early: {stopped}."
@@ -386,7 +391,7 @@ def plain(tmp_path_factory):
     nb.cells = [c for c in nb.cells if c.id not in ("c2", "a6")]  # a check, an answer deleted
     path = tmp / NAME
     nbformat.write(nb, path)
-    return grade.grade(path, cell_timeout=CELL_LIMIT, total_timeout=8)
+    return grade.grade(path, cell_timeout=CELL_LIMIT, total_timeout=CELL_LIMIT + 2)
 
 
 def test_without_a_key_the_submissions_checks_score_it(plain):
@@ -422,16 +427,16 @@ def test_a_check_cell_stopped_at_the_limit_keeps_its_verdict_and_says_so(plain):
     t = by_id(plain)["2.7"]
     assert t["score"] == 0
     assert "stopped by KeyboardInterrupt" in t["output"]
-    assert re.search(r"\n\(this cell was stopped at the time limit of \d s\)$", t["output"])
+    assert re.search(r"\n\(this cell was stopped at the time limit of \d+ s\)$", t["output"])
 
 
 def test_the_run_stops_at_the_total_limit_and_the_rest_is_not_run(plain):
-    stopped = "the total time limit of 8 s was reached"
+    stopped = f"the total time limit of {CELL_LIMIT + 2} s was reached"
     assert by_id(plain)["2.8"]["output"] == f"not run: {stopped}."
     notes = plain["output"].splitlines()
     assert notes[0] == "Total: 3/9"
     assert re.fullmatch(
-        r"cell 12 \('time.sleep\(600\)'\) was stopped at the time limit of \d s\.", notes[1]
+        r"cell 12 \('time.sleep\(600\)'\) was stopped at the time limit of \d+ s\.", notes[1]
     ), notes
     assert notes[-1] == f"The run stopped early: {stopped}."
 
