@@ -13,6 +13,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -32,6 +33,7 @@ def test_results_add_up_the_tests_and_keep_gradescopes_key_order():
     res = grade.results(tests, "cell 3 raised ValueError", 12.345)
     assert list(res) == ["score", "execution_time", "output", "tests"]
     assert res["score"] == 0.3  # 0.1 + 0.2, rounded to a millionth
+    assert grade.results([t("E1", 1 / 3, 1.0), t("E2", 1 / 3, 1.0)], "", 1.0)["score"] == 0.666667
     assert res["execution_time"] == 12.3
     assert res["output"] == "Total: 0.3/3.5\ncell 3 raised ValueError"
     assert res["tests"] is tests
@@ -53,6 +55,8 @@ def test_results_are_written_to_a_folder_a_file_or_here(tmp_path, monkeypatch):
     res = grade.results([t("Exercise 1.1: ✓", 1.0, 1.0)], "", 1.0)
     into = grade.write_results(res, tmp_path / "new" / "deeper")
     assert into == tmp_path / "new" / "deeper"  # a path that is not a folder is the file
+    deep = tmp_path / "a" / "b" / "c.json"  # folders made as deep as needed
+    assert grade.write_results(res, deep) == deep and json.loads(deep.read_text()) == res
     (tmp_path / "dir").mkdir()
     assert grade.write_results(res, tmp_path / "dir") == tmp_path / "dir" / "results.json"
     monkeypatch.chdir(tmp_path)
@@ -61,6 +65,23 @@ def test_results_are_written_to_a_folder_a_file_or_here(tmp_path, monkeypatch):
     assert text == json.dumps(res, indent=2, ensure_ascii=False) + "\n"
     assert "✓" in text  # UTF-8, as Gradescope shows it
     assert sorted(p.name for p in (tmp_path / "dir").iterdir()) == ["results.json"]
+
+
+def test_results_are_written_beside_the_target_as_a_hidden_file_then_moved(tmp_path, monkeypatch):
+    """The move is atomic only within one file system: the temporary is made in the target's
+    folder, and hidden (a dot name), so that a reader of ``*.json`` there never picks it up."""
+    moves = []
+    replace = os.replace
+
+    def spy(src, dst):
+        moves.append((Path(src), Path(dst)))
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", spy)
+    target = grade.write_results(grade.results([], "", 1.0), tmp_path)
+    ((src, dst),) = moves
+    assert (src.parent, dst) == (tmp_path, target)
+    assert src.name.startswith(".results-")
 
 
 def test_results_that_are_not_strict_json_leave_the_old_file_and_no_temporary(tmp_path):
@@ -208,6 +229,7 @@ def test_the_run_notes_name_the_cells_outside_the_checks_that_failed():
     ]
     assert grade._run_notes(nb, {}, set(), None) == []
     assert grade._cell_name(cells("a" * 40), 0) == f"cell 1 ('{'a' * 40}')"
+    assert grade._cell_name(cells("\n   \n"), 0) == "cell 1 ('')"
 
 
 def test_a_cells_error_is_its_name_and_value():
@@ -218,6 +240,7 @@ def test_a_cells_error_is_its_name_and_value():
     assert grade._cell_errors(cell({"output_type": "stream", "text": "x"}, err)) == "KeyError: 'q'"
     assert grade._cell_errors(cell({**err, "evalue": "  "})) == "KeyError"
     assert grade._cell_errors(cell({"output_type": "error"})) == "Error"
+    assert grade._cell_errors(cell({"output_type": "error", "evalue": "x"})) == "Error: x"
     assert grade._cell_errors(cell({"output_type": "stream"})) is None
     assert grade._cell_errors({}) is None
 
@@ -299,6 +322,14 @@ def test_the_keys_checks_replace_the_submissions_and_go_after_their_cells():
     assert placed_cells[1].source == key["checks"][0]["source"]
 
 
+def test_a_key_check_whose_cell_is_gone_follows_the_check_before_it():
+    nb = nbformat.v4.new_notebook(cells=[code("a = 1", "a"), code("b = 2", "b"), code("c", "c")])
+    key = {"checks": [key_check("k1", "b", "6.1"), key_check("k2", "gone", "6.2")]}
+    placed_cells, placed = grade._assemble(nb, key)
+    assert [c.id for c in placed_cells] == ["a", "b", "k1", "k2", "c"]
+    assert list(placed) == [2, 3]
+
+
 def test_a_key_check_with_no_cell_to_follow_goes_to_the_end():
     nb = nbformat.v4.new_notebook(cells=[code("a = 1", "a"), code("b = 2", "b")])
     placed_cells, placed = grade._assemble(nb, {"checks": [key_check("", "gone", "6.1")]})
@@ -313,7 +344,11 @@ def test_grading_a_student_of_a_key_with_numbers_needs_the_secret():
     key = {"notebook": "01_forward.ipynb", "numbers": {"name": "numbers"}}
     with pytest.raises(ValueError, match=r"^student must be a non-empty id, got ' '$"):
         grade._numbers_note(key, " ", "s" * 16)
-    with pytest.raises(ValueError, match=r"grading student 'cd34' needs the course secret"):
+    with pytest.raises(
+        ValueError,
+        match=r"^the key '01_forward.ipynb' has per-student numbers: grading student 'cd34' "
+        r"needs the course secret",
+    ):
         grade._numbers_note(key, "cd34", None)
     assert grade._numbers_note(key, "cd34", "s" * 16) == "Graded with the numbers of student cd34."
     assert grade._numbers_note(key, None, None) is None
@@ -377,6 +412,57 @@ def test_the_processes_a_run_leaves_are_found_and_ended():
         grade._end_tree(known)
         assert not os.path.exists(f"/proc/{child.pid}")  # killed, and reaped: no zombie left
         assert grade._children(os.getpid()) - known == set()
+    finally:
+        if child.poll() is None:
+            child.kill()
+
+
+def _wait_for(predicate, what):
+    """Wait for ``predicate()`` (a process's state, seen in /proc), up to a generous 60 s."""
+    import time
+
+    deadline = time.monotonic() + 60
+    while not predicate():
+        assert time.monotonic() < deadline, f"still waiting for {what}"
+        time.sleep(0.01)
+
+
+def _ended(pid):
+    """Gone, or a zombie (an orphan waits for whichever process reaps orphans here)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat[stat.rindex(")") + 2] == "Z"
+
+
+def test_a_process_whose_name_holds_a_parenthesis_is_still_found():
+    """/proc/PID/stat puts the name in parentheses, and a name may hold ')' itself."""
+    name = b"x) S 1 2"
+    rename = f"import ctypes, time; ctypes.CDLL(None).prctl(15, {name!r}, 0, 0, 0)"  # PR_SET_NAME
+    child = subprocess.Popen([sys.executable, "-c", rename + "; time.sleep(60)"])
+    try:
+        comm = Path(f"/proc/{child.pid}/comm")
+        _wait_for(lambda: comm.read_bytes().strip() == name, "the new name")
+        assert child.pid in grade._children(os.getpid())
+    finally:
+        child.kill()
+        child.wait()
+
+
+def test_a_grandchild_that_is_not_this_processs_to_reap_is_ended_too():
+    """Its parent is another process: waiting for it here fails, and that must not stop the rest."""
+    known = grade._children(os.getpid())
+    child = subprocess.Popen(
+        [sys.executable, "-c", "import subprocess, sys, time; "
+         "subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)']); time.sleep(60)"]
+    )  # fmt: skip
+    try:
+        _wait_for(lambda: grade._children(child.pid), "the grandchild")
+        (grandchild,) = grade._children(child.pid)
+        grade._end_tree(known)
+        _wait_for(lambda: _ended(grandchild), "the grandchild's end")
+        assert not os.path.exists(f"/proc/{child.pid}")  # the child killed and reaped here
     finally:
         if child.poll() is None:
             child.kill()
