@@ -449,3 +449,47 @@ def test_a_notebook_that_cannot_be_read_scores_zero_without_a_kernel(tmp_path):
     assert [t["score"] for t in res["tests"]] == [0.0] * 8
     assert res["output"].startswith(f"Total: 0/9\ncould not read {NAME} as a notebook: ")
     assert res["execution_time"] == 0.0
+
+
+# --- an instructor's notebook executed for nbval -------------------------------------------
+
+VIEW = "application/vnd.jupyter.widget-view+json"
+
+
+def test_execute_saves_the_outputs_without_what_changes_from_run_to_run(tmp_path):
+    nb = nbformat.v4.new_notebook(
+        cells=[
+            # two messages on one stream: where the kernel splits them varies, so they are one
+            code('import sys\n\nprint("a", end="")\nsys.stdout.flush()\nprint("b")', "p"),
+            code(  # a widget's view: a fresh model id every run; its text form stays
+                "from IPython.display import display\n\n"
+                f'display({{"{VIEW}": {{"model_id": "m1", "version_major": 2, '
+                '"version_minor": 0}, "text/plain": "Slider()"}, raw=True)',
+                "w",
+            ),
+        ]
+    )
+    nb.metadata["widgets"] = {"state": "of an earlier run"}
+    nb.cells[0].metadata["execution"] = {"iopub.status.busy": "2026-01-01"}
+    path = tmp_path / NAME
+    nbformat.write(nb, path)
+    grade.execute(path)
+    saved = nbformat.read(path, as_version=4)
+    assert "widgets" not in saved.metadata
+    assert "execution" not in saved.cells[0].metadata
+    assert [(o.output_type, o.name, o.text) for o in saved.cells[0].outputs] == [
+        ("stream", "stdout", "ab\n")
+    ]
+    (shown,) = saved.cells[1].outputs
+    assert dict(shown.data) == {"text/plain": "Slider()"}
+
+
+def test_execute_of_a_notebook_whose_cell_fails_raises_and_leaves_the_file(tmp_path):
+    from nbclient.exceptions import CellExecutionError
+
+    path = tmp_path / NAME
+    nbformat.write(nbformat.v4.new_notebook(cells=[code("x = 1", "a"), code("1 / 0", "b")]), path)
+    before = path.read_bytes()
+    with pytest.raises(CellExecutionError, match="ZeroDivisionError"):
+        grade.execute(path)
+    assert path.read_bytes() == before
