@@ -909,15 +909,22 @@ def _greedy_cut(a, b, tolerance, step, samples=41):
         ((3, -1), (10, 1), 0.005),
         # 1.1 in: one piece bows 0.022 in (> 2 tolerance), the line one step shorter 0.0197
         ((7, -0.55), (7, 0.55), 0.01),
+        ((3, 0), (11.5, 0), 0.01),  # out to the edge of the reach: the bows change along it
+        ((2.5, -1), (11, 1), 0.01),
     ],
 )
 def test_the_bow_floor_is_the_fewest_pieces_an_independent_cut_finds(a, b, tolerance):
-    assert bow_floor(a, b, tolerance, step=0.05) == _greedy_cut(a, b, tolerance, 0.05)
+    # the two ways sum their distances in other orders: a bow within 1e-9 of the limit
+    # may fall either side of it, so the cut is made a hair tighter and looser
+    tighter, looser = (_greedy_cut(a, b, tolerance * (1 + e), 0.05) for e in (-1e-9, 1e-9))
+    assert looser <= bow_floor(a, b, tolerance, step=0.05) <= tighter
+    assert tighter - looser <= 1
 
 
 def test_the_bow_floor_of_a_line_one_step_past_a_piece_is_one_more():
     assert bow_floor((7, -0.55), (7, 0.5), step=0.05) == 1  # 1.05 in, 21 steps: one piece
     assert bow_floor((7, -0.55), (7, 0.55), step=0.05) == 2  # 1.1 in, 22 steps: two
+    assert bow_floor((7, 0), (7, 0.004)) == 1  # shorter than a step: one piece, from its start
 
 
 @pytest.mark.parametrize(
