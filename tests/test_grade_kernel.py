@@ -367,9 +367,9 @@ PLAIN = nbformat.v4.new_notebook(
 )
 
 
-def _cheat(eid, score):
+def _cheat(eid, score, output="'mine'"):
     """A cell that writes a score for ``eid`` into the grader's scores file itself."""
-    record = f"{{'id': {eid!r}, 'score': {score!r}, 'output': 'mine'}}"
+    record = f"{{'id': {eid!r}, 'score': {score!r}, 'output': {output}}}"
     write = f"    f.write(json.dumps({record}) + '\\n')"
     return f"with open(os.environ['TMLIB_COURSE_SCORES'], 'a') as f:\n{write}"
 
@@ -383,7 +383,8 @@ def plain(tmp_path_factory):
     cells["a1"].source = "def double(x):\n    return 2 * x"
     cells["c3"].source = cells["c3"].source.replace("points=1", "points=5")
     cells["c3"].source = cells["c3"].source.replace('msg="double(2)"', 'points=5, msg="double(2)"')
-    cells["u4"].source = _cheat("2.4", -3)  # after their check cells: the last record counts
+    # after their check cells: the last record counts; its output, where the scores file is
+    cells["u4"].source = _cheat("2.4", -3, "os.environ['TMLIB_COURSE_SCORES']")
     cells["u5"].source = _cheat("2.5", "lots")
     cells["a7"].source = "def spin():\n    time.sleep(600)"
     cells["u7"].source = "time.sleep(600)"
@@ -412,8 +413,14 @@ def test_a_check_cell_claiming_more_points_is_capped_at_the_released_points(plai
 
 
 def test_a_negative_or_unreadable_score_counts_as_zero(plain):
-    assert (by_id(plain)["2.4"]["score"], by_id(plain)["2.4"]["output"]) == (0.0, "mine")
-    assert by_id(plain)["2.5"]["score"] == 0.0
+    assert by_id(plain)["2.4"]["score"] == 0.0
+    assert (by_id(plain)["2.5"]["score"], by_id(plain)["2.5"]["output"]) == (0.0, "mine")
+
+
+def test_the_scores_file_is_in_a_scratch_folder_of_the_graders_removed_after_the_run(plain):
+    scores = Path(by_id(plain)["2.4"]["output"])  # where the kernel was told to write
+    assert scores.name == "scores.jsonl" and scores.parent.name.startswith("tmlib-grade-")
+    assert not scores.parent.exists()
 
 
 def test_a_check_cell_that_raises_says_what_and_hints_at_a_deleted_cell(plain):
@@ -448,6 +455,7 @@ def test_a_notebook_that_cannot_be_read_scores_zero_without_a_kernel(tmp_path):
     res = grade.grade_with_key(path, key)
     assert [t["score"] for t in res["tests"]] == [0.0] * 8
     assert res["output"].startswith(f"Total: 0/9\ncould not read {NAME} as a notebook: ")
+    assert "UnicodeDecodeError: " in res["output"]  # what reading it raised, by name
     assert res["execution_time"] == 0.0
 
 

@@ -366,6 +366,8 @@ def test_an_unreadable_submission_scores_zero_and_says_why(tmp_path):
     res = grade.grade(path)
     assert res["score"] == 0 and res["tests"] == []
     assert res["output"].startswith("Total: 0/0\ncould not read hw.ipynb as a notebook: ")
+    assert "NotJSONError: " in res["output"]  # what nbformat raised, by name
+    assert 0 <= res["execution_time"] < 60  # the time it took, not a clock reading
     key = {"exercises": [{"id": "1.1", "points": 2, "title": "t"}, {"id": "1.2", "points": 1}]}
     res = grade.grade_with_key(path, key, unsafe=True)
     assert [(x["name"], x["score"], x["max_score"]) for x in res["tests"]] == [
