@@ -543,6 +543,8 @@ def test_a_long_single_move_bows_away_from_the_line_and_splitting_it_helps():
     mid = pen_path(regs[0], regs[40])[100]
     assert one >= distance_to_polyline(mid[None], pts)[0] > 0.1
     assert four < one / 4
+    # measured at the move's two ends only, the bow is not seen: the samples are the curve's
+    assert waypoint_deviations(pts, regs, [0, 40], samples=2)[0] < 0.01
 
 
 # --- plans ---------------------------------------------------------------------------------
@@ -676,6 +678,14 @@ def test_the_house_plan_is_what_notebook_6_shows():
     assert "\n".join([repr(plan), *rows]) == NOTEBOOK_6_HOUSE
 
 
+def test_the_square_at_four_tolerances_is_what_notebook_6_shows():
+    """Notebook 6's table of pen-down moves against the tolerance (saved output, as above):
+    the search's choices decide these counts, not only whether a plan is within tolerance."""
+    square = place(SHAPES["square"], size=4)
+    draws = [plan_drawing(square, tolerance=t).counts()["draw"] for t in (0.005, 0.01, 0.02, 0.05)]
+    assert draws == [29, 20, 16, 11]
+
+
 def test_the_margin_between_samples_is_needed_and_enough():
     """The drawing that once failed: dense sampling finds the pen past TOL by ~1e-6 in,
     which BETWEEN_SAMPLES covers ten times over, while the plan's samples stay within."""
@@ -789,6 +799,7 @@ def test_waypoint_deviations_takes_the_first_and_last_point_and_refuses_past_the
     bad = {
         "[-1  4]": [-1, 4],
         "[0 5]": [0, 5],
+        "[0 1 5]": [0, 1, 5],  # past the end after a good second one
         "[0 2 2 4]": [0, 2, 2, 4],
         "[0 3 2 4]": [0, 3, 2, 4],
         "[3]": [3],
@@ -799,7 +810,7 @@ def test_waypoint_deviations_takes_the_first_and_last_point_and_refuses_past_the
             match=rf"^waypoints must be increasing indices into the points, got {re.escape(s)}$",
         ):
             waypoint_deviations(pts, regs, w)
-    for p, r in ((pts[:4], regs), (pts[:, :2], regs)):
+    for p, r in ((pts[:4], regs), (pts[:, :2], regs), (np.stack([pts] * 3, axis=1), regs)):
         with pytest.raises(
             ValueError, match=r"^points must be \(n, 3\) and registers \(n, 6\), with the same n$"
         ):

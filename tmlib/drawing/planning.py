@@ -199,11 +199,9 @@ def segment_distances(p, a, b):
 
 
 def _hausdorff(curve, path):
-    """Two-way distance between a pen curve (S, 3) and a path polyline (T, 3)."""
+    """Two-way distance between a pen curve (S, 3) and a path polyline (T >= 2, 3)."""
     origin = path[0]
     curve, path = curve - origin, path - origin
-    if len(path) == 1:
-        return float(np.linalg.norm(curve, axis=1).max())
     to_path = segment_distances(curve, path[:-1], path[1:]).min(axis=1)
     to_curve = segment_distances(path, curve[:-1], curve[1:]).min(axis=1)
     return float(max(to_path.max(), to_curve.max()))
@@ -227,7 +225,7 @@ def waypoint_deviations(points, registers, waypoints, samples=_CHECK_SAMPLES) ->
     points = np.asarray(points, dtype=float)
     registers = np.asarray(registers)
     w = np.asarray(waypoints, dtype=np.int64)
-    if len(points) != len(registers) or points.shape[-1] != 3:
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) != len(registers):
         raise BadValue("points must be (n, 3) and registers (n, 6), with the same n")
     if len(w) < 2 or (np.diff(w) <= 0).any() or w[0] < 0 or w[-1] >= len(points):
         raise BadValue(f"waypoints must be increasing indices into the points, got {w}")
