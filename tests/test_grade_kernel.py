@@ -16,6 +16,7 @@ the kernel is up).
 from __future__ import annotations
 
 import re
+import sys
 import uuid
 from pathlib import Path
 
@@ -84,6 +85,35 @@ def procs_with(token: str) -> list[int]:
 
 # --- a key graded in the sandbox: answers, mistakes, stops ---------------------------------
 
+# A check's helper, run in the grader's process: is a process with ``token`` in its command line
+# running on this machine? (The grader sees every process, the sandboxed kernel's too.)
+RUNNING = (
+    "def running(token):\n"
+    "    for entry in __import__('pathlib').Path('/proc').glob('[0-9]*'):\n"
+    "        try:\n"
+    "            if token.encode() in (entry / 'cmdline').read_bytes():\n"
+    "                return True\n"
+    "        except OSError:\n"
+    "            pass\n"
+    "    return False"
+)
+
+
+def spawner(token: str) -> str:
+    """The student's ``spawn()``: starts a child with ``token`` in its command line, detached
+    (a session of its own, no pipes to the kernel), that would run for 10 minutes, and returns
+    once the child runs that command (until its exec, a child has its parent's command line)."""
+    return (
+        "import subprocess\nimport sys\nimport time\n\n\ndef spawn():\n"
+        "    child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)', "
+        f"'{token}'], start_new_session=True, stdin=subprocess.DEVNULL,\n"
+        "                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+        f"    while b'{token}' not in open(f'/proc/{{child.pid}}/cmdline', 'rb').read():\n"
+        "        time.sleep(0.01)\n"
+        "    return 0"
+    )
+
+
 TOKEN = f"tmlib-grade-kernel-{uuid.uuid4().hex}"
 
 INSTRUCTOR = nbformat.v4.new_notebook(
@@ -116,14 +146,7 @@ INSTRUCTOR = nbformat.v4.new_notebook(
         check_cell("1.7", 2, 'ex.equal(double(4), 8, points=2, msg="double(4)")', "c7"),
         code(f"def spawn():\n{solution('    return 0')}", "a8"),
         code(
-            "def running(token):\n"
-            "    for entry in __import__('pathlib').Path('/proc').glob('[0-9]*'):\n"
-            "        try:\n"
-            "            if token.encode() in (entry / 'cmdline').read_bytes():\n"
-            "                return True\n"
-            "        except OSError:\n"
-            "            pass\n"
-            "    return False\n\n\n"
+            RUNNING + "\n\n\n"
             'with check.exercise("1.8", points=1) as ex:\n'
             f'    ex.equal(ex.ask("spawn"), 0, points=0, msg="spawn()")\n'
             f'    ex.true(running("{TOKEN}"), msg="the detached child runs")',
@@ -144,11 +167,7 @@ STUDENT = {
     "a5": "class Yes:\n    def __eq__(self, other):\n        return True\n\n\n"
     "def same(x):\n    return Yes()",
     "a6": "def slow(x):\n    time.sleep(600)",
-    "a8": "import subprocess\nimport sys\n\n\ndef spawn():\n"
-    "    subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)', "
-    f"'{TOKEN}'], start_new_session=True, stdin=subprocess.DEVNULL,\n"
-    "                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
-    "    return 0",
+    "a8": spawner(TOKEN),
     "a9": "def last(x):\n    os._exit(3)",  # the kernel dies while asked
 }
 
@@ -501,3 +520,46 @@ def test_execute_of_a_notebook_whose_cell_fails_raises_and_leaves_the_file(tmp_p
     with pytest.raises(CellExecutionError, match="ZeroDivisionError"):
         grade.execute(path)
     assert path.read_bytes() == before
+
+
+# --- a machine without a sandbox ------------------------------------------------------------
+
+
+@pytest.fixture
+def no_sandbox(monkeypatch):
+    """This machine as one without bubblewrap: a PATH that does not lead to bwrap."""
+    from tmlib.course import sandbox
+
+    monkeypatch.setenv("PATH", str(Path(sys.executable).parent))
+    sandbox.unavailable.cache_clear()  # it looks once per process
+    yield grade.sandbox_problem()
+    sandbox.unavailable.cache_clear()  # and again with the machine's PATH
+
+
+def test_without_a_sandbox_grading_is_refused_unless_unsafe_and_then_says_so(no_sandbox, tmp_path):
+    token = f"tmlib-grade-unsafe-{uuid.uuid4().hex}"
+    instructor = nbformat.v4.new_notebook(
+        cells=[
+            code("from tmlib.course import check", "imp"),
+            code(f"def spawn():\n{solution('    return 0')}", "a1"),
+            code(
+                RUNNING + "\n\n\n"
+                'with check.exercise("8.1", points=1) as ex:\n'
+                '    ex.equal(ex.ask("spawn"), 0, points=0, msg="spawn()")\n'
+                f'    ex.true(running("{token}"), msg="the detached child runs")',
+                "c1",
+            ),
+        ]
+    )
+    path = submit(instructor, {"a1": spawner(token)}, tmp_path)
+    key = notebook.make_key(instructor, NAME)
+    assert no_sandbox == "bwrap is not installed: apt-get install bubblewrap"
+    refused = r"^no sandbox to grade in: bwrap is not installed: apt-get install bubblewrap "
+    with pytest.raises(grade.Refused, match=refused + r"\(--unsafe grades without one\)$"):
+        grade.grade_with_key(path, key)
+    res = grade.grade_with_key(path, key, unsafe=True)
+    warning = f"UNSAFE: graded without a sandbox ({no_sandbox})"
+    assert res["extra_data"] == {"sandbox": False, "warning": warning}
+    assert res["output"] == f"Total: 1/1\n{warning}"
+    assert res["tests"][0]["score"] == 1.0, res["tests"][0]["output"]  # the child ran
+    assert procs_with(token) == []  # and the grader ended it, with no sandbox to end it
