@@ -883,7 +883,7 @@ def test_the_bow_floor_follows_the_sagitta_of_a_swing_round_the_base():
     assert 1.5 <= fine / coarse <= 2.5
 
 
-def _greedy_cut(a, b, tolerance, step, samples=41):
+def _greedy_cut(a, b, tolerance, step, grip=0.0, samples=41):
     """bow_floor worked out another way: from each cut, the longest piece whose move (joint
     angles interpolated, ``samples`` points) stays within 2 tolerance of its own chord. Greedy
     is the fewest here because a shorter piece from the same start bows less."""
@@ -892,6 +892,7 @@ def _greedy_cut(a, b, tolerance, step, samples=41):
     poses = np.zeros((n + 1, 6))
     poses[:, :2] = a + np.linspace(0, 1, n + 1)[:, None] * (b - a)
     poses[:, 3] = -np.pi / 2
+    poses[:, 5] = grip  # the hand's length follows the fingers' opening (Eqn 22)
     q = kinematics.inverse(poses)
 
     def bow(i, j):
@@ -930,6 +931,14 @@ def test_the_bow_floor_is_the_fewest_pieces_an_independent_cut_finds(a, b, toler
     tighter, looser = (_greedy_cut(a, b, tolerance * (1 + e), 0.05) for e in (-1e-9, 1e-9))
     assert looser <= bow_floor(a, b, tolerance, step=0.05) <= tighter
     assert tighter - looser <= 1
+
+
+def test_the_bow_floor_holds_the_pen_at_its_grip():
+    # on this line the floor is 9 pieces with the fingers shut and 10 at 1.5 in open
+    a, b = (2.5, -1), (11, 1)
+    tighter, looser = (_greedy_cut(a, b, 0.01 * (1 + e), 0.05, grip=1.5) for e in (-1e-9, 1e-9))
+    assert looser <= bow_floor(a, b, grip=1.5, step=0.05) <= tighter
+    assert _greedy_cut(a, b, 0.01, 0.05, grip=1.5) != _greedy_cut(a, b, 0.01, 0.05)
 
 
 def test_the_bow_floor_of_a_line_one_step_past_a_piece_is_one_more():
