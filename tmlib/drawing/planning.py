@@ -564,7 +564,7 @@ def _options(points, roll, grip, roll_frame, what):
             cart_cmd(pose, roll_frame)
         except Unreachable as err:
             raise Unreachable(f"{what} at ({_xyz(pose[:3])}) in: {err}") from None
-    raise AssertionError("cart_cmd refused the block but no single row")  # pragma: no cover
+    raise AssertionError("cart_cmd refused the block, no row alone")  # pragma: no cover, no mutate
 
 
 def plan_drawing(
