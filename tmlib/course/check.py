@@ -558,7 +558,8 @@ def _kernel_shell():
 
 
 def _lookup(name: str, frame):
-    """The student's ``name``, as the check cell sees it (its globals, then builtins).
+    """The student's ``name``, as the check cell sees it: its locals, then its globals
+    (a builtin of the same name is not the student's answer).
 
     Raises ``NotRun`` when the cell that defines it has changed since it ran, or
     names that cell when ``name`` is not defined at all.
