@@ -481,3 +481,52 @@ def test_a_roll_in_the_tables_frame_off_the_x_axis_with_the_pen_up_and_pressed()
         d = [0, 1, 0, 0, -20, 0]
         arm.prel_cart(d, roll_frame="cartesian")
         assert arm.cart_disp("cartesian") == pytest.approx(before + d, abs=0.3)
+
+
+# --- @CLOSE's reply deadline: the hand's travel at the speed asked ------------------------
+
+
+def test_a_close_at_the_slowest_speed_from_wide_open_is_waited_for():
+    # at SP 1 the hand takes 31.6 s of arm time to shut from 3 in open, far past the 0.5 s
+    # slack and past what SP 245 would take (4.5 s): the deadline follows the speed asked.
+    # The simulator runs 10 times faster than the wall clock (3.2 s), and the client's
+    # allowance (10 s wall) scales with it
+    with Teachmover("teachmover://sim?timescale=0.1&pen=0", timeout=0.5) as arm:
+        arm.prel([0, 0, 0, 0, 0, 1113])  # 3 in open: the grip's whole range
+        start = arm.simulator.model_time
+        arm.close_hand(speed=1)
+        took = arm.simulator.model_time - start
+        assert took >= 1113 * protocol.close_period(1)  # it really was that slow
+        assert arm.registers == (0,) * 6 and arm.position_known
+
+
+def test_a_silent_close_waits_for_the_hands_opening_and_whole_travel_then_gives_up():
+    # the hand stands 1 in open with the elbow bent (the opening is K6 - K3, Eqn 22);
+    # the arm never answers: the client waits for closing that inch and 3 in more (the
+    # registers may be wrong) at the speed of @CLOSE, 1.5 times, plus its slack, and then
+    # says how long it waited, in the simulator's time scale
+    scale, slack = 0.2, 0.1
+    with Teachmover(f"teachmover://sim?timescale={scale}&pen=0", timeout=slack) as arm:
+        arm.prel([0, 0, 600, 0, 0, 0])  # the elbow key: the hand motor turns with it
+        arm.step([0, 0, 0, 0, 0, 371])
+        assert arm.registers == (0, 0, 600, 0, 0, 971) and arm.cart_disp()[5] == 1.0
+        arm.simulator.firmware.rc = b"B"  # re-addressed: it answers nothing from now on
+        model = (371 + 3 * 371) * protocol.close_period(245) + protocol.wire_time(7 + 2)
+        allowed = slack + 1.5 * model * scale  # 1.88 s
+        caught = []
+
+        def close():
+            t = time.monotonic()
+            with pytest.raises(ReplyTimeout) as e:
+                arm.close_hand()
+            caught.append((e.value, time.monotonic() - t))
+
+        helper = threading.Thread(target=close, daemon=True)
+        helper.start()
+        helper.join(10 * allowed)  # bounded: a close that is never answered gives up
+        assert not helper.is_alive(), "a close the arm never answered was waited for > 18 s"
+        error, waited = caught[0]
+        said = float(re.search(r"'@CLOSE' on .* within (\d+\.\d) s", str(error)).group(1))
+        assert said == pytest.approx(allowed, abs=0.05)  # the message rounds to 0.1 s
+        assert waited >= allowed
+        assert not arm.position_known

@@ -946,3 +946,19 @@ def test_an_unreachable_pabs_is_refused_before_the_re_read_when_the_position_is_
         with pytest.raises(Unreachable, match="grip"):
             arm.pabs(kinematics.named_pose_steps("Cal Pt--") + [0, 0, 0, 0, 0, -50])
         assert fake.sent_since(n) == [] and not arm.position_known
+
+
+def test_after_the_line_failed_a_move_says_the_line_is_gone_not_where_the_path_goes():
+    # the line died mid-move: the registers the client has are no position, so a pabs is
+    # not planned from them (which would refuse this one for a path through the body,
+    # the arm being anywhere) but refused because the line is gone
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        c = kinematics.cart_cmd([0.3, 2.5, 0.1, -90, 0, 0])
+        d = kinematics.cart_cmd([0.3, -12, 0.1, -90, 0, 0])  # from c: through the body
+        arm.pabs(c)
+        fake.fault(word="STEP", reply=b"", cut=True)
+        with within(), pytest.raises(PortError):
+            arm.step([5, 0, 0, 0, 0, 0])
+        with within(), pytest.raises(PortError, match="the line to the arm is gone .*'pabs'"):
+            arm.pabs(d)
+        assert not arm.position_known
