@@ -530,3 +530,26 @@ def test_a_silent_close_waits_for_the_hands_opening_and_whole_travel_then_gives_
         assert said == pytest.approx(allowed, abs=0.05)  # the message rounds to 0.1 s
         assert waited >= allowed
         assert not arm.position_known
+
+
+# --- a gripped block: squeezed harder, then let go ------------------------------------------
+
+
+def test_a_gripped_block_squeezed_harder_then_let_go_by_dgrip():
+    # while the hand squeezes a block (32 half-steps past the switch), a dgrip is counted
+    # from where the client says the fingers are (the block's width): -0.1 in turns the
+    # hand motor 0.1 in further closed, the squeeze kept; +0.5 in then opens the hand to
+    # 0.5 in wider than that, the squeeze gone with the block
+    with arm_on_pty(pose="Cal Pt", pen=False, lost_steps=False) as (arm, sim):
+        arm.prel_cart([0, 0, 0.5, 0, 0, 2.5])
+        block = sim.place_block(1.125, 5, 0)
+        width = arm.grip()
+        opening = arm.registers[5] - arm.registers[2]
+        arm.prel_cart([0, 0, 0, 0, 0, -0.1])
+        assert arm.registers[5] - arm.registers[2] == pytest.approx(opening - 37, abs=1)
+        assert tuple(sim.registers) == arm.registers and sim.world.held is block
+        assert arm.cart_disp()[5] == pytest.approx(width - 0.1, abs=1 / 371)
+        arm.prel_cart([0, 0, -0.5, 0, 0, 0.5])  # put it down and let go
+        assert sim.world.held is None and block.z == 0.0
+        assert arm.cart_disp()[5] == pytest.approx(width - 0.1 + 0.5, abs=1 / 371)
+        assert sim.world.motor_opening() == pytest.approx(width + 0.4, abs=1 / 371)
