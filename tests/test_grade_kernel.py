@@ -3,7 +3,7 @@
 Each notebook here is a few cells made with nbformat; the keys are made from them as
 the course makes its keys (``notebook.make_key``), the submissions from their
 release (``notebook.release_notebook``) with the student's answers written in. One
-grading per fixture, and a test for each thing it must get right: the per-notebook
+grading per test, and a named check for each thing it must get right: the per-notebook
 tests (tests/test_grading_0N.py) grade whole course notebooks, and so are too slow
 to run for every mutant of tmlib.course.grade.
 
@@ -172,11 +172,9 @@ STUDENT = {
 }
 
 
-@pytest.fixture(scope="module")
-def keyed(tmp_path_factory):
+def grade_keyed(tmp):
     """The student's notebook graded with the key, in the sandbox, with a short cell limit."""
     assert grade.sandbox_problem() is None  # graded in the sandbox, not without one
-    tmp = tmp_path_factory.mktemp("keyed")
     key = notebook.make_key(INSTRUCTOR, NAME)
     own_checks = [  # the student's own check cells, each claiming full marks
         check_cell(e["id"], e["points"], f"ex.true(True, points={e['points']})", f"own{i}")
@@ -187,40 +185,40 @@ def keyed(tmp_path_factory):
     return key, res
 
 
-def test_a_right_answer_gets_full_marks_with_the_keys_title(keyed):
+def keyed_a_right_answer_gets_full_marks_with_the_keys_title(keyed):
     _, res = keyed
     t = by_id(res)["1.1"]
     assert (t["name"], t["score"], t["max_score"]) == ("Exercise 1.1: twice", 2.0, 2.0)
     assert "✓ 2/2  double(3) is right" in t["output"]
 
 
-def test_a_wrong_answer_scores_zero_whatever_the_students_own_check_claims(keyed):
+def keyed_a_wrong_answer_scores_zero_whatever_the_students_own_check_claims(keyed):
     _, res = keyed
     t = by_id(res)["1.2"]
     assert (t["score"], t["max_score"]) == (0.0, 1.0)
     assert "✗ 0/1  triple(2) is 7, not the right value" in t["output"]
 
 
-def test_a_students_function_that_raises_scores_zero_and_says_what_it_raised(keyed):
+def keyed_a_students_function_that_raises_scores_zero_and_says_what_it_raised(keyed):
     t = by_id(keyed[1])["1.3"]
     assert t["score"] == 0
     assert "your code raised ValueError: odd input" in t["output"]
 
 
-def test_a_variable_is_read_as_plain_data_and_a_check_cells_helpers_reach_the_kernel(keyed):
+def keyed_a_variable_is_read_as_plain_data_and_a_check_cells_helpers_reach_the_kernel(keyed):
     _, res = keyed
     assert by_id(res)["1.4"]["score"] == 1.0
     # TOL, defined by check cell 1.4 outside its exercise, is there for a later cell
     assert "after_slow" not in res["output"] and "NameError" not in res["output"]
 
 
-def test_an_answer_that_equals_everything_does_not_cross_as_itself(keyed):
+def keyed_an_answer_that_equals_everything_does_not_cross_as_itself(keyed):
     t = by_id(keyed[1])["1.5"]
     assert t["score"] == 0
     assert "Yes" in t["output"]
 
 
-def test_a_question_past_the_cell_limit_is_stopped_and_the_next_exercise_graded(keyed):
+def keyed_a_question_past_the_cell_limit_is_stopped_and_the_next_exercise_graded(keyed):
     _, res = keyed
     t = by_id(res)["1.6"]
     assert t["score"] == 0
@@ -229,7 +227,7 @@ def test_a_question_past_the_cell_limit_is_stopped_and_the_next_exercise_graded(
     assert by_id(res)["1.7"]["score"] == 2.0  # the kernel was interrupted and goes on
 
 
-def test_an_old_check_that_asks_nothing_is_scored_in_the_kernel_and_says_so(keyed):
+def keyed_an_old_check_that_asks_nothing_is_scored_in_the_kernel_and_says_so(keyed):
     t = by_id(keyed[1])["1.7"]
     assert (t["score"], t["max_score"]) == (2.0, 2.0)
     assert t["output"].startswith("Exercise 1.7: 2/2\n  ✓ 2/2  double(4) is right")
@@ -238,13 +236,13 @@ def test_an_old_check_that_asks_nothing_is_scored_in_the_kernel_and_says_so(keye
     )
 
 
-def test_a_detached_child_of_the_kernel_ran_and_is_gone_after_grading(keyed):
+def keyed_a_detached_child_of_the_kernel_ran_and_is_gone_after_grading(keyed):
     t = by_id(keyed[1])["1.8"]
     assert t["score"] == 1.0, t["output"]  # the check saw it run, outside the kernel's session
     assert procs_with(TOKEN) == []
 
 
-def test_a_kernel_that_dies_while_asked_ends_the_run_and_says_where(keyed):
+def keyed_a_kernel_that_dies_while_asked_ends_the_run_and_says_where(keyed):
     _, res = keyed
     died = "the kernel died in cell"
     t9, t10 = by_id(res)["1.9"], by_id(res)["1.10"]
@@ -254,7 +252,7 @@ def test_a_kernel_that_dies_while_asked_ends_the_run_and_says_where(keyed):
     assert 'check.exercise("1.9"' in res["output"].splitlines()[-1]
 
 
-def test_the_results_add_up_the_keys_exercises_in_the_keys_order(keyed):
+def keyed_the_results_add_up_the_keys_exercises_in_the_keys_order(keyed):
     key, res = keyed
     assert [t["name"].split(":")[0] for t in res["tests"]] == [
         f"Exercise {e['id']}" for e in key["exercises"]
@@ -264,6 +262,25 @@ def test_the_results_add_up_the_keys_exercises_in_the_keys_order(keyed):
     assert "extra_data" not in res and "UNSAFE" not in res["output"]  # graded in the sandbox
     assert list(res) == ["score", "execution_time", "output", "tests"]
     assert 0 < res["execution_time"] < 120
+
+
+def test_a_key_graded_in_the_sandbox_gets_every_exercise_right(tmp_path):
+    """One grading of the notebook above, and each thing it must get right checked on it.
+
+    One test, not one per check: mutation testing takes a test to cover the functions its own
+    run called, and a shared fixture's grading would count for its first test alone.
+    """
+    keyed = grade_keyed(tmp_path)
+    keyed_a_right_answer_gets_full_marks_with_the_keys_title(keyed)
+    keyed_a_wrong_answer_scores_zero_whatever_the_students_own_check_claims(keyed)
+    keyed_a_students_function_that_raises_scores_zero_and_says_what_it_raised(keyed)
+    keyed_a_variable_is_read_as_plain_data_and_a_check_cells_helpers_reach_the_kernel(keyed)
+    keyed_an_answer_that_equals_everything_does_not_cross_as_itself(keyed)
+    keyed_a_question_past_the_cell_limit_is_stopped_and_the_next_exercise_graded(keyed)
+    keyed_an_old_check_that_asks_nothing_is_scored_in_the_kernel_and_says_so(keyed)
+    keyed_a_detached_child_of_the_kernel_ran_and_is_gone_after_grading(keyed)
+    keyed_a_kernel_that_dies_while_asked_ends_the_run_and_says_where(keyed)
+    keyed_the_results_add_up_the_keys_exercises_in_the_keys_order(keyed)
 
 
 def test_a_kernel_that_dies_in_a_cell_keeps_what_was_graded_and_says_where(tmp_path):
@@ -393,10 +410,8 @@ def _cheat(eid, score, output="'mine'"):
     return f"with open(os.environ['TMLIB_COURSE_SCORES'], 'a') as f:\n{write}"
 
 
-@pytest.fixture(scope="module")
-def plain(tmp_path_factory):
+def grade_plain(tmp):
     """The release of PLAIN, done and broken in the ways a student can, graded without a key."""
-    tmp = tmp_path_factory.mktemp("plain")
     nb = notebook.release_notebook(PLAIN)
     cells = {c.id: c for c in nb.cells}
     cells["a1"].source = "def double(x):\n    return 2 * x"
@@ -414,49 +429,49 @@ def plain(tmp_path_factory):
     return grade.grade(path, cell_timeout=CELL_LIMIT, total_timeout=CELL_LIMIT + 2)
 
 
-def test_without_a_key_the_submissions_checks_score_it(plain):
+def plain_without_a_key_the_submissions_checks_score_it(plain):
     t = by_id(plain)["2.1"]
     assert (t["name"], t["score"], t["max_score"]) == ("Exercise 2.1: twice", 2.0, 2.0)
     assert t["output"] == "Exercise 2.1 (twice): 2/2\n  ✓ 2/2  double(3) is right"
 
 
-def test_a_deleted_check_cell_scores_zero_and_says_how_to_put_it_back(plain):
+def plain_a_deleted_check_cell_scores_zero_and_says_how_to_put_it_back(plain):
     t = by_id(plain)["2.2"]
     assert (t["score"], t["max_score"]) == (0.0, 1.0)
     assert t["output"].startswith('check cell missing: no cell runs check.exercise("2.2", ...)')
 
 
-def test_a_check_cell_claiming_more_points_is_capped_at_the_released_points(plain):
+def plain_a_check_cell_claiming_more_points_is_capped_at_the_released_points(plain):
     t = by_id(plain)["2.3"]
     assert (t["score"], t["max_score"]) == (1.0, 1.0)
 
 
-def test_a_negative_or_unreadable_score_counts_as_zero(plain):
+def plain_a_negative_or_unreadable_score_counts_as_zero(plain):
     assert by_id(plain)["2.4"]["score"] == 0.0
     assert (by_id(plain)["2.5"]["score"], by_id(plain)["2.5"]["output"]) == (0.0, "mine")
 
 
-def test_the_scores_file_is_in_a_scratch_folder_of_the_graders_removed_after_the_run(plain):
+def plain_the_scores_file_is_in_a_scratch_folder_of_the_graders_removed_after_the_run(plain):
     scores = Path(by_id(plain)["2.4"]["output"])  # where the kernel was told to write
     assert scores.name == "scores.jsonl" and scores.parent.name.startswith("tmlib-grade-")
     assert not scores.parent.exists()
 
 
-def test_a_check_cell_that_raises_says_what_and_hints_at_a_deleted_cell(plain):
+def plain_a_check_cell_that_raises_says_what_and_hints_at_a_deleted_cell(plain):
     assert by_id(plain)["2.6"]["output"] == (
         "the check cell failed: NameError: name 'halve' is not defined "
         "(was a cell above it deleted, or did it fail?)"
     )
 
 
-def test_a_check_cell_stopped_at_the_limit_keeps_its_verdict_and_says_so(plain):
+def plain_a_check_cell_stopped_at_the_limit_keeps_its_verdict_and_says_so(plain):
     t = by_id(plain)["2.7"]
     assert t["score"] == 0
     assert "stopped by KeyboardInterrupt" in t["output"]
     assert re.search(r"\n\(this cell was stopped at the time limit of \d+ s\)$", t["output"])
 
 
-def test_the_run_stops_at_the_total_limit_and_the_rest_is_not_run(plain):
+def plain_the_run_stops_at_the_total_limit_and_the_rest_is_not_run(plain):
     stopped = f"the total time limit of {CELL_LIMIT + 2} s was reached"
     assert by_id(plain)["2.8"]["output"] == f"not run: {stopped}."
     notes = plain["output"].splitlines()
@@ -465,6 +480,20 @@ def test_the_run_stops_at_the_total_limit_and_the_rest_is_not_run(plain):
         r"cell 12 \('time.sleep\(600\)'\) was stopped at the time limit of \d+ s\.", notes[1]
     ), notes
     assert notes[-1] == f"The run stopped early: {stopped}."
+
+
+def test_a_notebook_graded_without_a_key_gets_every_exercise_right(tmp_path):
+    """One grading of PLAIN's release, and each thing it must get right checked on it (one test,
+    for the same reason as the keyed one)."""
+    plain = grade_plain(tmp_path)
+    plain_without_a_key_the_submissions_checks_score_it(plain)
+    plain_a_deleted_check_cell_scores_zero_and_says_how_to_put_it_back(plain)
+    plain_a_check_cell_claiming_more_points_is_capped_at_the_released_points(plain)
+    plain_a_negative_or_unreadable_score_counts_as_zero(plain)
+    plain_the_scores_file_is_in_a_scratch_folder_of_the_graders_removed_after_the_run(plain)
+    plain_a_check_cell_that_raises_says_what_and_hints_at_a_deleted_cell(plain)
+    plain_a_check_cell_stopped_at_the_limit_keeps_its_verdict_and_says_so(plain)
+    plain_the_run_stops_at_the_total_limit_and_the_rest_is_not_run(plain)
 
 
 def test_a_notebook_that_cannot_be_read_scores_zero_without_a_kernel(tmp_path):
