@@ -680,8 +680,10 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         o0, o1 = start[5] - start[2], end[5] - end[2]
         for n in (2, 4, 8, 16, 32):
             f = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
-            try:
-                mids = kinematics.cart_cmd(p0 + f * (p1 - p0))
+            try:  # cart_cmd's solution, and its checks but for a pen pressed onto the paper
+                q = kinematics.inverse(_to_si(p0 + f * (p1 - p0), "arm"))
+                mids = np.rint(joints.angles_to_steps(q)).astype(np.int64)
+                kinematics.check_steps(mids, below_table=allow)
             except Unreachable:
                 return None  # the straight line itself leaves the workspace
             mids[:, 5] = mids[:, 2] + np.rint(o0 + f[:, 0] * (o1 - o0)).astype(np.int64)
@@ -1089,7 +1091,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
 def _to_si(pose, roll_frame):
     """A thesis pose (inches, degrees, roll in ``roll_frame``) in the kinematics' units."""
     p = np.array(pose, dtype=float)
-    p[3:5] = np.radians(p[3:5])
+    p[..., 3:5] = np.radians(p[..., 3:5])
     if roll_frame == "cartesian":
-        p[4] -= np.arctan2(p[1], p[0])  # Eqn 10
+        p[..., 4] -= np.arctan2(p[..., 1], p[..., 0])  # Eqn 10
     return p
