@@ -553,3 +553,20 @@ def test_a_gripped_block_squeezed_harder_then_let_go_by_dgrip():
         assert sim.world.held is None and block.z == 0.0
         assert arm.cart_disp()[5] == pytest.approx(width - 0.1 + 0.5, abs=1 / 371)
         assert sim.world.motor_opening() == pytest.approx(width + 0.4, abs=1 / 371)
+
+
+def test_a_pen_pressed_onto_the_paper_draws_a_long_line_split_along_it():
+    # after approach the pen is pressed 0.03 in into its spring; a 6 in line along the
+    # table dips 0.66 in as one @STEP, so it is split along the straight line, every
+    # piece at the pen's depth (which only the spring allows): drawn, not refused
+    with arm_on_pty(pose="Cal Pt", lost_steps=False) as (arm, sim):
+        arm.prel_cart([-1, 0, 0.5, 0, 0, 0])
+        start = arm.approach()
+        assert -PEN_SWITCH_TRAVEL < start[2] < 0  # pressed: below the table top
+        n = len(sim.ink)
+        arm.prel_cart([6, 0, 0, 0, 0, 0])
+        assert arm.cart_disp() == pytest.approx(start + [6, 0, 0, 0, 0, 0], abs=0.01)
+        assert -PEN_SWITCH_TRAVEL < sim.world.pen_z() < 0  # still on the paper
+        drawn = np.vstack(list(sim.ink)[n - 1 :])  # the stroke on from where it stood
+        assert drawn[:, 0].max() == pytest.approx(start[0] + 6, abs=0.01)
+        assert np.abs(drawn[:, 1]).max() < 0.01  # along the line, no detour
