@@ -64,8 +64,11 @@ test-random: $(STAMP)
 # tmlib/protocol.py (423 mutants) took 15 min and tmlib/sim/firmware.py (685) 53 min at load
 # 11-20 (two of its mutants loop forever and wait out mutmut's CPU limit).
 # tmlib/course/check.py: 720 mutants, 34 min for a first run at load 15-26 (its tests in this
-# process, an in-process IPython kernel included; grade.py is not in the list: its kernel tests
-# take 20 min a run).
+# process, an in-process IPython kernel included).
+# tmlib/course/grade.py is not in the list yet: 1554 mutants; the kernel-free tests
+# (test_grade_results) ran them in 10 min at load 2-5 and kill 37 %; with test_grade_kernel
+# (tiny notebooks in a real, sandboxed kernel, 55 s) mutmut gets through 3-5 a minute at load
+# 3-5, so a first run takes 4-6 hours.
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py \
 	tmlib/protocol.py tmlib/sim/firmware.py \
