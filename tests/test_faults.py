@@ -962,3 +962,52 @@ def test_after_the_line_failed_a_move_says_the_line_is_gone_not_where_the_path_g
         with within(), pytest.raises(PortError, match="the line to the arm is gone .*'pabs'"):
             arm.pabs(d)
         assert not arm.position_known
+
+
+def test_a_prel_cart_through_the_table_is_split_along_the_straight_line():
+    # as pabs: 9.5 in along the table dips 1.6 in as one @STEP; prel_cart splits it too
+    with FakeArm() as fake, Teachmover(fake.device, timeout=TIMEOUT) as arm:
+        a = kinematics.cart_cmd([3, 0, 0.1, -90, 0, 0])
+        arm.pabs(a)
+        n = len(fake.lines)
+        arm.prel_cart([9.5, 0, 0, 0, 0, 0])
+        ends = split_pieces(fake, n, a)
+        assert len(ends) > 2 and agrees(arm, fake)
+        assert arm.cart_disp() == pytest.approx([12.5, 0, 0.1, -90, 0, 0], abs=0.01)
+        for here, there in zip([a, *ends[:-1]], ends, strict=True):
+            assert paths.lowest_point(here, there)[2] > -paths.DIP - kinematics.arm.RESOLUTION
+
+
+def test_a_pen_not_pressed_stops_at_the_table_top_to_the_thousandth():
+    # 1 in up, the pen is not pressed: a move to 0.003 in above the table top is taken, one
+    # to 0.003 in below it refused (as cart_cmd refuses it), with nothing sent
+    with rig() as (arm, fake):
+        arm.prel_cart([0, 0, 1, 0, 0, 0])
+        z = arm.cart_disp()[2]
+        n = len(fake.lines)
+        with pytest.raises(Unreachable, match="puts the hand in the table"):
+            arm.prel_cart([0, 0, -z - 0.003, 0, 0, 0])
+        assert fake.sent_since(n) == []
+        arm.prel_cart([0, 0, -z + 0.003, 0, 0, 0])
+        assert fake.sent_since(n)[-1].startswith("@STEP") and agrees(arm, fake)
+
+
+def test_approach_looks_two_inches_down_by_default():
+    # the fake's switch never closes: from 2.5 in up the pen goes down 2 in (and one step),
+    # then gives up, well above the table top
+    with rig() as (arm, fake):
+        arm.prel_cart([0, 0, 2.5, 0, 0, 0])
+        n = len(fake.lines)
+        with pytest.raises(ApproachFailed, match=r"^no surface within 2.0 in below the pen$"):
+            arm.approach(step=0.04)
+        assert fake.sent_since(n).count("@READ") > 50  # it looked, step by step
+        lowest = kinematics.cart_disp(CAL + fake.registers)[2]  # where it gave up
+        assert 2.5 - 2.0 - 0.041 < lowest < 2.5 - 2.0 + 0.04 + 0.005
+
+
+def test_a_garbled_program_dump_names_qdump():
+    with rig() as (arm, fake):
+        fake.fault(word="QDUMP", reply=b"\xff\xfe\r")
+        with pytest.raises(BadReply, match=r"^reply b'\\xff\\xfe' to '@QDUMP' on .*not ASCII"):
+            arm.qdump()
+        assert not arm.position_known
