@@ -551,21 +551,23 @@ def split_pieces(fake, n, start):
 
 
 @pytest.mark.parametrize(
-    "x0, x1, z, pieces",
+    "x0, x1, y1, z, pieces",
     [
-        (4, 10, 0.2, 2),  # dips 0.43 in as one @STEP: halved
-        (3, 12.5, 0.1, 8),  # dips 1.6 in: halves and quarters still dip (below)
+        (4, 10, 0, 0.2, 2),  # dips 0.43 in as one @STEP: halved
+        (3, 12.5, 0, 0.1, 8),  # dips 1.6 in: halves and quarters still dip (below)
+        (2.5, 8.5, -6, 0, 16),  # along the table top, from close in to 6 in aside
+        (2.5, 12, -6, 0, 32),  # the same, further out: the most parts it takes
     ],
 )
-def test_a_split_move_takes_equal_parts_of_the_straight_line(x0, x1, z, pieces):
+def test_a_split_move_takes_equal_parts_of_the_straight_line(x0, x1, y1, z, pieces):
     # each part ends on the line at k / pieces of the way, the hand open as it was (1 in):
-    # the fewest of 2, 4, 8, ... equal parts whose joint paths stay out of the table
+    # the fewest of 2, 4, 8, 16, 32 equal parts whose joint paths stay out of the table
     a = kinematics.cart_cmd([x0, 0, z, -90, 0, 1])
-    b = kinematics.cart_cmd([x1, 0, z, -90, 0, 1])
-    for fewer in (1, 2, 4):
+    b = kinematics.cart_cmd([x1, y1, z, -90, 0, 1])
+    for fewer in (1, 2, 4, 8, 16):
         if fewer < pieces:  # fewer equal parts dip past what a path may (paths.DIP)
             ends = [
-                kinematics.cart_cmd([x0 + (x1 - x0) * k / fewer, 0, z, -90, 0, 1])
+                kinematics.cart_cmd([x0 + (x1 - x0) * k / fewer, y1 * k / fewer, z, -90, 0, 1])
                 for k in range(fewer + 1)
             ]
             lows = [paths.lowest_point(p, q)[2] for p, q in zip(ends[:-1], ends[1:], strict=True)]
@@ -579,7 +581,8 @@ def test_a_split_move_takes_equal_parts_of_the_straight_line(x0, x1, z, pieces):
         for k, end in enumerate(ends, 1):
             x, y, zk, pitch, roll, grip = hand_at(end)
             assert x == pytest.approx(x0 + (x1 - x0) * k / pieces, abs=0.02)
-            assert (y, zk, pitch, roll) == pytest.approx((0, z, -90, 0), abs=0.02)
+            assert y == pytest.approx(y1 * k / pieces, abs=0.02)
+            assert (zk, pitch, roll) == pytest.approx((z, -90, 0), abs=0.02)
             assert end[5] - end[2] == b[5] - b[2]  # the opening, to the half-step
 
 
