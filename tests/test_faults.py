@@ -1014,3 +1014,21 @@ def test_a_garbled_program_dump_names_qdump():
         with pytest.raises(BadReply, match=r"^reply b'\\xff\\xfe' to '@QDUMP' on .*not ASCII"):
             arm.qdump()
         assert not arm.position_known
+
+
+def test_a_late_reply_ends_the_settling_wait_once_the_line_is_quiet():
+    # the @STEP's "1" comes 0.5 s past its deadline (3.1 s with a 3 s slack), while the next
+    # command waits for the line to settle; that reply was all the arm owed, so the client
+    # re-reads as soon as the line is quiet after it (0.1 s), instead of sitting out the
+    # whole settling bound (3 s more). 2 s is the bound here: it takes 0.6 s (under load)
+    with rig(timeout=3.0) as (arm, fake):
+        fake.fault(word="STEP", after=3.6)
+        with pytest.raises(ReplyTimeout):
+            arm.step([10, 0, 0, 0, 0, 0])
+        n = len(fake.lines)
+        t = time.monotonic()
+        arm.step([5, 0, 0, 0, 0, 0])
+        assert time.monotonic() - t < 2.0
+        assert ("@STEP 240,10,0,0,0,0,0", "1") in arm.late_replies
+        assert fake.sent_since(n) == ["@READ", step_line([5, 0, 0, 0, 0, 0])]
+        assert fake.registers[0] == 15 and agrees(arm, fake)
