@@ -424,7 +424,11 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         """A reply line that came after its command's deadline: credit it to that command."""
         owed = self._owed[0][0] if self._owed else None
         self.late_replies.append((owed, text))
-        if owed is not None and "," not in text:
+        if owed is None:
+            return
+        data = "," in text
+        # a reply ends with its status; @READ's with its data line after it (or a refusal)
+        if (data or text == "0") if owed[1:].startswith("READ") else not data:
             self._owed.pop(0)
 
     def _settle(self, command: str) -> None:
