@@ -1032,3 +1032,29 @@ def test_a_late_reply_ends_the_settling_wait_once_the_line_is_quiet():
         assert ("@STEP 240,10,0,0,0,0,0", "1") in arm.late_replies
         assert fake.sent_since(n) == ["@READ", step_line([5, 0, 0, 0, 0, 0])]
         assert fake.registers[0] == 15 and agrees(arm, fake)
+
+
+def test_late_replies_are_credited_to_the_commands_they_answer():
+    # a @STEP and then the @READ that re-synchronised both went unanswered; their replies
+    # come at last, together: the @STEP's status, then the @READ's status and data line,
+    # each credited to its own command (the data line once went to no command at all)
+    with rig() as (arm, fake):
+        fake.fault(word="STEP", reply=b"")
+        with pytest.raises(ReplyTimeout):
+            arm.step([10, 0, 0, 0, 0, 0])
+        fake.fault(word="READ", reply=b"")
+        with pytest.raises(ReplyTimeout):
+            arm.read()
+        late = b"1\r1\r10,0,0,0,0,0,254\r"
+        fake.send(late)
+        fake.idle()
+        deadline = time.monotonic() + BOUND
+        while arm._port.in_waiting < len(late):  # the kernel has passed it to the device
+            assert time.monotonic() < deadline
+            time.sleep(0.001)
+        assert arm.read().registers == (10, 0, 0, 0, 0, 0) and agrees(arm, fake)
+        assert list(arm.late_replies)[-3:] == [
+            ("@STEP 240,10,0,0,0,0,0", "1"),
+            ("@READ", "1"),
+            ("@READ", "10,0,0,0,0,0,254"),
+        ]
