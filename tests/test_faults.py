@@ -1058,3 +1058,22 @@ def test_late_replies_are_credited_to_the_commands_they_answer():
             ("@READ", "1"),
             ("@READ", "10,0,0,0,0,0,254"),
         ]
+
+
+def test_bytes_nobody_asked_for_during_approach_stop_its_next_step():
+    # approach reads the touch sensor, then steps down (as approach.m, with prel_cart); a status
+    # nobody asked for came after that @READ's reply: the position is unknown, so before
+    # the step the registers are read again, and when that read fails nothing moves
+    with rig() as (arm, fake):
+        arm.prel_cart([0, 0, 0.5, 0, 0, 0])
+        fake.fault(word="READ", reply=OPEN, move=False)  # not touching: it goes down
+        fake.fault(word="READ", reply=OPEN + b"1\r", move=False)  # a stray "1", one write
+        for _ in range(3):
+            fake.fault(word="READ", reply=b"")  # then silence
+        n = len(fake.lines)
+        with within(2 * BOUND), pytest.raises(TeachmoverError) as e:
+            arm.approach()
+        assert type(e.value) is TeachmoverError
+        assert str(e.value).startswith(f"'prel_cart' was not sent on {fake.device}: ")
+        assert "position is unknown (bytes no command asked for arrived)" in str(e.value)
+        assert fake.sent_since(n) == ["@READ"] * 3  # the sensor twice, the re-read: no @STEP
