@@ -51,13 +51,12 @@ test: lint
 test-random: $(STAMP)
 	$(BIN)/python -m pytest tmlib tests --ignore=tests/browser --hypothesis-profile=random
 
-# Mutation testing of the safety-critical modules, one module at a time (two cores shared:
-# one mutant at a time too), then the score per module less the equivalent mutants
-# (mutation/score.py; goal 90 %). Not in CI: it takes hours the first time, as mutmut
-# reruns only what changed later. The rest of [tool.mutmut]'s only_mutate joins the list
-# when their tests are in its selection. tmlib/drawing/planning.py alone has 1297 mutants:
-# at load 12-20 on the two shared cores mutmut got through 1.5-4 a minute (a survivor runs
-# test_drawing and test_limits whole, minutes each), so its first run takes 6-14 hours.
+# Mutation testing of the safety-critical modules, one module at a time, MUTATE_JOBS mutants
+# at once (1 on a shared machine; 2 on two quiet cores), then the score per module less the
+# equivalent mutants (mutation/score.py; goal 90 %). Not in CI: it takes hours the first time,
+# as mutmut reruns only what changed later. The rest of [tool.mutmut]'s only_mutate joins the
+# list when their tests are in its selection. tmlib/drawing/planning.py (1297 mutants): 73 min
+# with MUTATE_JOBS=2 at load 3-5 (at load 12-20 and one at a time, 1.5-4 a minute).
 # tmlib/kinematics.py (874 mutants): 71 min at load 11-17 with the selection cut to the tests
 # that call it directly (test_kinematics, test_limits, test_dh, test_numerical_ik, test_velocity);
 # the full selection adds test_drawing (114 s alone) to every survivor of cart_cmd.
@@ -69,6 +68,7 @@ test-random: $(STAMP)
 # (test_grade_results) ran them in 10 min at load 2-5 and kill 37 %; with test_grade_kernel
 # (tiny notebooks in a real, sandboxed kernel, 55 s) mutmut gets through 3-5 a minute at load
 # 3-5, so a first run takes 4-6 hours.
+MUTATE_JOBS ?= 1
 MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.py \
 	tmlib/kinematics.py tmlib/drawing/planning.py \
 	tmlib/protocol.py tmlib/sim/firmware.py \
@@ -76,7 +76,7 @@ MUTATE_MODULES := tmlib/joints.py tmlib/speed/controllers.py tmlib/speed/fuzzy.p
 mutate: $(STAMP)
 	for module in $(MUTATE_MODULES); do \
 	  name=$$(echo $${module%.py} | tr / .); \
-	  $(BIN)/mutmut run --max-children 1 "$$name.*" || exit 1; \
+	  $(BIN)/mutmut run --max-children $(MUTATE_JOBS) "$$name.*" || exit 1; \
 	done
 	$(BIN)/python -m mutation.score $(MUTATE_MODULES)
 
