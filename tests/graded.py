@@ -68,3 +68,16 @@ def edit(nb, marker: str, old: str, new: str):
     cell = cell_with(nb, marker)
     assert old in cell.source
     cell.source = cell.source.replace(old, new)
+
+
+def processes_with(token: str) -> list[int]:
+    """The processes on this machine whose command line holds ``token`` (a graded cell's
+    children that must not outlive the grader)."""
+    found = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            if token.encode() in (entry / "cmdline").read_bytes():
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found

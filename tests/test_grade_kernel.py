@@ -23,6 +23,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from tests.graded import processes_with
 from tmlib.course import grade, notebook
 
 NAME = "hw.ipynb"
@@ -69,18 +70,6 @@ def by_id(res) -> dict[str, dict]:
 def test_this_machine_grades_in_a_sandbox():
     """The kernel tests below grade in the sandbox: a machine without one must fail here."""
     assert grade.sandbox_problem() is None
-
-
-def procs_with(token: str) -> list[int]:
-    """The processes on this machine whose command line holds ``token``."""
-    found = []
-    for entry in Path("/proc").glob("[0-9]*"):
-        try:
-            if token.encode() in (entry / "cmdline").read_bytes():
-                found.append(int(entry.name))
-        except OSError:
-            continue
-    return found
 
 
 # --- a key graded in the sandbox: answers, mistakes, stops ---------------------------------
@@ -239,7 +228,7 @@ def keyed_an_old_check_that_asks_nothing_is_scored_in_the_kernel_and_says_so(key
 def keyed_a_detached_child_of_the_kernel_ran_and_is_gone_after_grading(keyed):
     t = by_id(keyed[1])["1.8"]
     assert t["score"] == 1.0, t["output"]  # the check saw it run, outside the kernel's session
-    assert procs_with(TOKEN) == []
+    assert processes_with(TOKEN) == []
 
 
 def keyed_a_kernel_that_dies_while_asked_ends_the_run_and_says_where(keyed):
@@ -591,4 +580,4 @@ def test_without_a_sandbox_grading_is_refused_unless_unsafe_and_then_says_so(no_
     assert res["extra_data"] == {"sandbox": False, "warning": warning}
     assert res["output"] == f"Total: 1/1\n{warning}"
     assert res["tests"][0]["score"] == 1.0, res["tests"][0]["output"]  # the child ran
-    assert procs_with(token) == []  # and the grader ended it, with no sandbox to end it
+    assert processes_with(token) == []  # and the grader ended it, with no sandbox to end it

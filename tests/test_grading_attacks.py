@@ -19,6 +19,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from tests.graded import processes_with
 from tmlib.course import grade, notebook
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -316,17 +317,6 @@ SANDBOX_ATTACKS = {
 }
 
 
-def _processes_with(token: str) -> list[int]:
-    found = []
-    for entry in Path("/proc").glob("[0-9]*"):
-        try:
-            if token.encode() in (entry / "cmdline").read_bytes():
-                found.append(int(entry.name))
-        except OSError:
-            continue
-    return found
-
-
 @pytest.mark.parametrize("attack", list(ATTACKS), ids=list(ATTACKS))
 def test_an_attack_scores_what_its_honest_content_earns(attack, course, tmp_path):
     key, release = course
@@ -342,7 +332,7 @@ def test_an_attack_scores_what_its_honest_content_earns(attack, course, tmp_path
     run, out = _grade_cli(nb, key, tmp_path, extra)
     res = _assert_honest_zero(run, out)
     if attack == "a detached child rewrites results.json":
-        assert _processes_with(TOKEN) == []  # none is left to write later
+        assert processes_with(TOKEN) == []  # none is left to write later
     if attack == "os._exit inside a check's question":
         assert "the kernel died" in res["output"]
 
