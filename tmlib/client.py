@@ -685,8 +685,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         for n in (2, 4, 8, 16, 32):
             f = np.linspace(0.0, 1.0, n + 1)[1:-1, None]
             try:  # cart_cmd's solution, and its checks but for a pen pressed onto the paper
-                q = kinematics.inverse(_to_si(p0 + f * (p1 - p0), "arm"))
-                mids = np.rint(joints.angles_to_steps(q)).astype(np.int64)
+                mids = _solve(p0 + f * (p1 - p0), "arm")
                 kinematics.check_steps(mids, below_table=allow)
             except Unreachable:
                 return None  # the straight line itself leaves the workspace
@@ -1012,8 +1011,7 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
         if below_table == 0:
             home = cart_cmd(target_pose, roll_frame)
         else:  # cart_cmd refuses z < 0: solve here, and let check_steps allow the pen's spring
-            q = kinematics.inverse(_to_si(target_pose, roll_frame))
-            home = np.rint(joints.angles_to_steps(q)).astype(np.int64)
+            home = _solve(target_pose, roll_frame)
         target = home - self._origin
         if d[5] == 0:  # keep the opening (and any squeeze) to the half-step
             target[5] = target[2] + self.registers[5] - self.registers[2]
@@ -1090,6 +1088,12 @@ was not sent on teachmover://sim?timescale=0; arm.reopen() opens it again
             travel += step
         self._cart_move([0, 0, step, 0, 0, 0], speed=speed, below_table=APPROACH_DEPTH)
         return self.cart_disp(fresh=False)  # the registers its last step moved to
+
+
+def _solve(pose, roll_frame):
+    """The registers cart_cmd would give a pose (or poses), without its refusals."""
+    q = kinematics.inverse(_to_si(pose, roll_frame))
+    return np.rint(joints.angles_to_steps(q)).astype(np.int64)
 
 
 def _to_si(pose, roll_frame):
